@@ -1,11 +1,24 @@
 //! Uniform grid over the arena: robot-robot queries cost a few cells, not the whole swarm.
 //!
 //! Cells hold singly linked lists, so a rebuild touches only the robots and the cells they were
-//! in, never the whole grid.
+//! in, never the whole grid. Small swarms skip the cells: testing every pair of twenty robots
+//! (190 pairs, no branches) is cheaper than sorting them into cells.
 
 use crate::geometry::Vec2;
 
 const NONE: u32 = u32::MAX;
+
+/// Swarms up to this size find close pairs by testing every pair.
+pub(crate) const ALL_PAIRS_UP_TO: usize = 48;
+
+/// Two robots closer than a query's reach: `i < j`, `rel = pos[j] − pos[i]`, `d2 = |rel|²`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct ClosePair {
+    pub(crate) i: u32,
+    pub(crate) j: u32,
+    pub(crate) rel: Vec2,
+    pub(crate) d2: f32,
+}
 
 #[derive(Clone, Debug)]
 pub(crate) struct Grid {
@@ -17,6 +30,8 @@ pub(crate) struct Grid {
     /// Next robot in the same cell, or `NONE`.
     next: Vec<u32>,
     cell_of: Vec<u32>,
+    /// The pairs [`Grid::close_pairs`] found (its first entries, for small swarms).
+    found: Vec<ClosePair>,
 }
 
 impl Grid {
@@ -30,6 +45,7 @@ impl Grid {
             head: vec![NONE; side * side],
             next: Vec::new(),
             cell_of: Vec::new(),
+            found: Vec::new(),
         }
     }
 
@@ -73,6 +89,56 @@ impl Grid {
 }
 
 impl Grid {
+    /// Every pair of robots closer than `reach` (no wider than a cell), ordered by `(i, j)`: the
+    /// same pairs, numbers and order whether the swarm is small enough to test every pair or the
+    /// grid finds them.
+    pub(crate) fn close_pairs(&mut self, pos: &[Vec2], reach: f32) -> &[ClosePair] {
+        let n = pos.len();
+        let r2 = reach * reach;
+        if n <= ALL_PAIRS_UP_TO {
+            // Every pair is written, and kept by advancing the count: no branch to mispredict.
+            // The buffer keeps its length between calls, so it is not cleared each time.
+            let all = n * n.saturating_sub(1) / 2;
+            if self.found.len() < all {
+                self.found.resize(all, ClosePair::default());
+            }
+            let mut len = 0;
+            for (i, &p) in pos.iter().enumerate() {
+                for (j, &q) in pos.iter().enumerate().skip(i + 1) {
+                    let rel = q - p;
+                    let d2 = rel.length_squared();
+                    self.found[len] = ClosePair {
+                        i: i as u32,
+                        j: j as u32,
+                        rel,
+                        d2,
+                    };
+                    len += (d2 < r2) as usize;
+                }
+            }
+            return &self.found[..len];
+        }
+        self.rebuild(pos);
+        let mut found = core::mem::take(&mut self.found);
+        found.clear();
+        self.for_each_pair(|a, b| {
+            let (i, j) = (a.min(b), a.max(b));
+            let rel = pos[j] - pos[i];
+            let d2 = rel.length_squared();
+            if d2 < r2 {
+                found.push(ClosePair {
+                    i: i as u32,
+                    j: j as u32,
+                    rel,
+                    d2,
+                });
+            }
+        });
+        found.sort_unstable_by_key(|p| (p.i, p.j));
+        self.found = found;
+        &self.found
+    }
+
     /// Calls `f(i, j)` once for every unordered pair of robots in the same or adjacent cells — a
     /// superset of the pairs closer than the cell width — in a fixed order for fixed positions.
     pub(crate) fn for_each_pair(&self, mut f: impl FnMut(usize, usize)) {
@@ -146,6 +212,27 @@ mod tests {
                     }
                 }
             }
+            // Both ways of finding close pairs agree exactly.
+            let mut small = Grid::new(1.3, 0.125);
+            let mut by_all = vec![];
+            let by_grid = small.close_pairs(&pts, 0.125).to_vec();
+            for (i, p) in pts.iter().enumerate() {
+                for (j, q) in pts.iter().enumerate().skip(i + 1) {
+                    let rel = *q - *p;
+                    if rel.length_squared() < 0.125 * 0.125 {
+                        by_all.push(ClosePair {
+                            i: i as u32,
+                            j: j as u32,
+                            rel,
+                            d2: rel.length_squared(),
+                        });
+                    }
+                }
+            }
+            assert_eq!(by_grid, by_all, "round {round}");
+            let by_testing_all = small.close_pairs(&pts[..ALL_PAIRS_UP_TO], 0.125).to_vec();
+            by_all.retain(|p| (p.j as usize) < ALL_PAIRS_UP_TO);
+            assert_eq!(by_testing_all, by_all, "round {round}");
             // Move everything: stale cells must be emptied.
             pts.iter_mut()
                 .for_each(|p| *p = Vec2::new(p.y * 0.9, p.x * 0.8));

@@ -1,31 +1,38 @@
-//! Who is near whom, computed once per step from the coarse grid and read by every sensor.
+//! Who is near whom, computed once per step and read by every sensor.
 
 use crate::geometry::Vec2;
-use crate::grid::Grid;
+use crate::grid::{ClosePair, Grid};
 use pfsm_shared::robot::BODY_RADIUS;
 
 /// Another robot as seen from one robot.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct Neighbour {
     pub(crate) other: u32,
     /// Other's centre minus this robot's centre.
     pub(crate) rel: Vec2,
     pub(crate) distance: f32,
-    /// No third body stands on the line between the two (range-and-bearing line of sight;
-    /// computed for pairs closer than the `sight` range given to [`Neighbourhood::rebuild`]).
-    pub(crate) in_sight: bool,
 }
 
-/// For each robot, the robots within `reach`, in a fixed order for fixed positions (the order
-/// the grid meets the pairs; no sensor depends on it being sorted).
-#[derive(Clone, Debug, Default)]
+/// For each robot, the robots within `reach`, in id order.
+///
+/// Line of sight is not part of it: only the range-and-bearing receiver needs it, and only for
+/// the few messages that survive the packet loss, so it is decided when asked
+/// ([`Neighbourhood::in_sight`]).
+#[derive(Clone, Debug)]
 pub(crate) struct Neighbourhood {
+    grid: Grid,
+    reach: f32,
+    /// Positions the neighbourhood was built from.
+    built_at: Vec<Vec2>,
     start: Vec<u32>,
     entries: Vec<Neighbour>,
-    /// Per pair: the two robots, their entry indices, the vector from first to second, distance.
-    pairs: Vec<(u32, u32, u32, u32, Vec2, f32)>,
+    /// The close pairs it was built from, ordered by `(i, j)`.
+    pairs: Vec<ClosePair>,
     fill: Vec<u32>,
 }
+
+/// Margin kept by [`Neighbourhood::close_pairs_since`] over its worst case, far above rounding.
+const DRIFT_SLACK: f32 = 1e-4;
 
 /// Relative slack of the line-distance pre-test in [`segment_meets_disc`]: far above the f32
 /// rounding of either test, so the pre-test never rejects a disc the exact test accepts.
@@ -50,75 +57,224 @@ fn segment_meets_disc(ab: Vec2, centre: Vec2, radius: f32) -> bool {
 }
 
 impl Neighbourhood {
-    /// Rebuilds from `grid` (whose cells are at least `reach` wide) over `pos`; line of sight is
-    /// decided once per pair closer than `sight`.
-    pub(crate) fn rebuild(&mut self, grid: &Grid, pos: &[Vec2], reach: f32, sight: f32) {
+    /// An empty neighbourhood of reach `reach`, found with `grid` (cells at least `reach` wide).
+    pub(crate) fn new(grid: Grid, reach: f32) -> Self {
+        Neighbourhood {
+            grid,
+            reach,
+            built_at: Vec::new(),
+            start: vec![0],
+            entries: Vec::new(),
+            pairs: Vec::new(),
+            fill: Vec::new(),
+        }
+    }
+
+    /// Rebuilds over `pos`.
+    pub(crate) fn rebuild(&mut self, pos: &[Vec2]) {
         let n = pos.len();
         self.pairs.clear();
+        self.pairs
+            .extend_from_slice(self.grid.close_pairs(pos, self.reach));
+        self.built_at.clear();
+        self.built_at.extend_from_slice(pos);
         self.start.clear();
         self.start.resize(n + 1, 0);
-        let pairs = &mut self.pairs;
-        let start = &mut self.start;
-        grid.for_each_pair(|i, j| {
-            let rel = pos[j] - pos[i];
-            let d2 = rel.length_squared();
-            if d2 < reach * reach {
-                pairs.push((i as u32, j as u32, 0, 0, rel, d2.sqrt()));
-                start[i + 1] += 1;
-                start[j + 1] += 1;
-            }
-        });
+        for pair in &self.pairs {
+            self.start[pair.i as usize + 1] += 1;
+            self.start[pair.j as usize + 1] += 1;
+        }
         for i in 0..n {
             self.start[i + 1] += self.start[i];
         }
-        let blank = Neighbour {
-            other: 0,
-            rel: Vec2::default(),
-            distance: 0.0,
-            in_sight: false,
-        };
-        self.entries.clear();
-        self.entries.resize(self.start[n] as usize, blank);
+        // Every slot up to `start[n]` is written below: stale ones need no clearing.
+        let total = self.start[n] as usize;
+        if self.entries.len() < total {
+            self.entries.resize(total, Neighbour::default());
+        }
         self.fill.clear();
         self.fill.extend_from_slice(&self.start[..n]);
-        for pair in self.pairs.iter_mut() {
-            let (i, j, _, _, rel, distance) = *pair;
-            let (ei, ej) = (self.fill[i as usize], self.fill[j as usize]);
-            self.entries[ei as usize] = Neighbour {
-                other: j,
-                rel,
+        // Pairs come ordered by (i, j): robot k first meets the pairs (i, k), i < k, in order of
+        // i, then the pairs (k, j) in order of j — its list is in id order.
+        for pair in &self.pairs {
+            let (i, j) = (pair.i as usize, pair.j as usize);
+            let distance = pair.d2.sqrt();
+            self.entries[self.fill[i] as usize] = Neighbour {
+                other: pair.j,
+                rel: pair.rel,
                 distance,
-                in_sight: false,
             };
-            self.entries[ej as usize] = Neighbour {
-                other: i,
-                rel: -rel,
+            self.entries[self.fill[j] as usize] = Neighbour {
+                other: pair.i,
+                rel: -pair.rel,
                 distance,
-                in_sight: false,
             };
-            self.fill[i as usize] += 1;
-            self.fill[j as usize] += 1;
-            pair.2 = ei;
-            pair.3 = ej;
+            self.fill[i] += 1;
+            self.fill[j] += 1;
         }
-        // A body blocking i–j lies nearer to i than j (bodies never overlap), so i's neighbours
-        // hold every candidate, and the answer holds both ways.
-        for &(i, _, ei, ej, rel, distance) in &self.pairs {
-            if distance >= sight {
-                continue;
+    }
+
+    /// The pairs of robots at `pos` closer than `reach`, ordered by `(i, j)`, pushed onto `out` —
+    /// if the robots have moved so little since the last rebuild that every such pair was
+    /// already a pair of the neighbourhood (then it returns `true`; the pairs are exactly those
+    /// a fresh search would find). Contacts are found this way at a fraction of the cost.
+    pub(crate) fn close_pairs_since(
+        &self,
+        pos: &[Vec2],
+        reach: f32,
+        out: &mut Vec<(u32, u32)>,
+    ) -> bool {
+        if pos.len() != self.built_at.len() {
+            return false;
+        }
+        let drift2 = pos
+            .iter()
+            .zip(&self.built_at)
+            .map(|(a, b)| (*a - *b).length_squared())
+            .fold(0.0f32, f32::max);
+        // A pair closer than `reach` now was closer than `reach + 2·drift` then.
+        if !(reach + 2.0 * drift2.sqrt() + DRIFT_SLACK < self.reach) {
+            return false;
+        }
+        let r2 = reach * reach;
+        for pair in &self.pairs {
+            if (pos[pair.j as usize] - pos[pair.i as usize]).length_squared() < r2 {
+                out.push((pair.i, pair.j));
             }
-            let blocked = self
-                .of(i as usize)
-                .iter()
-                .any(|o| o.distance < distance && segment_meets_disc(rel, o.rel, BODY_RADIUS));
-            self.entries[ei as usize].in_sight = !blocked;
-            self.entries[ej as usize].in_sight = !blocked;
         }
+        true
     }
 
     /// Neighbours of `robot`.
     #[inline]
     pub(crate) fn of(&self, robot: usize) -> &[Neighbour] {
         &self.entries[self.start[robot] as usize..self.start[robot + 1] as usize]
+    }
+
+    /// Whether no third body stands on the line between `robot` and its neighbour `n`
+    /// (range-and-bearing line of sight), for `n` closer than the neighbourhood's reach minus a
+    /// body radius.
+    ///
+    /// Decided from the robot with the lower id, so the answer is the same both ways. A body
+    /// blocking the line lies nearer to that robot than the other end does (bodies never
+    /// overlap), so its neighbours hold every candidate.
+    pub(crate) fn in_sight(&self, robot: usize, n: &Neighbour) -> bool {
+        let (from, rel) = if robot < n.other as usize {
+            (robot, n.rel)
+        } else {
+            (n.other as usize, -n.rel)
+        };
+        !self
+            .of(from)
+            .iter()
+            .any(|o| o.distance < n.distance && segment_meets_disc(rel, o.rel, BODY_RADIUS))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `n` non-overlapping bodies in a 2.4 m square, from a fixed xorshift sequence.
+    fn swarm(n: usize, seed: u64) -> Vec<Vec2> {
+        let mut x = seed | 1;
+        let mut unit = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let mut pos: Vec<Vec2> = Vec::new();
+        while pos.len() < n {
+            let p = Vec2::new(unit() * 2.4 - 1.2, unit() * 2.4 - 1.2);
+            if pos
+                .iter()
+                .all(|q| (*q - p).length() > 2.0 * BODY_RADIUS + 1e-3)
+            {
+                pos.push(p);
+            }
+        }
+        pos
+    }
+
+    fn distance_to_segment(a: Vec2, b: Vec2, c: Vec2) -> f32 {
+        let ab = b - a;
+        let t = ((c - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0);
+        (a + ab * t - c).length()
+    }
+
+    #[test]
+    fn lists_are_everyone_within_reach_in_id_order() {
+        for (n, seed) in [(20, 3), (60, 4)] {
+            let pos = swarm(n, seed);
+            let mut near = Neighbourhood::new(Grid::new(1.3, 0.5), 0.5);
+            near.rebuild(&pos);
+            for (i, p) in pos.iter().enumerate() {
+                let expected: Vec<u32> = (0..n)
+                    .filter(|&j| j != i && (pos[j] - *p).length_squared() < 0.25)
+                    .map(|j| j as u32)
+                    .collect();
+                let got: Vec<u32> = near.of(i).iter().map(|o| o.other).collect();
+                assert_eq!(got, expected, "robot {i} of {n}");
+            }
+        }
+    }
+
+    #[test]
+    fn sight_is_blocked_exactly_by_bodies_on_the_line() {
+        let (mut open, mut blocked) = (0, 0);
+        for seed in 1..20 {
+            let pos = swarm(40, seed);
+            let mut near = Neighbourhood::new(Grid::new(1.3, 0.75), 0.75);
+            near.rebuild(&pos);
+            for a in 0..pos.len() {
+                for n in near.of(a).iter().filter(|n| n.distance < 0.7) {
+                    let b = n.other as usize;
+                    let hidden = (0..pos.len()).any(|c| {
+                        c != a
+                            && c != b
+                            && distance_to_segment(pos[a], pos[b], pos[c]) < BODY_RADIUS
+                    });
+                    assert_eq!(near.in_sight(a, n), !hidden, "seed {seed}: {a} sees {b}?");
+                    if hidden {
+                        blocked += 1;
+                    } else {
+                        open += 1;
+                    }
+                }
+            }
+        }
+        assert!(
+            open > 100 && blocked > 100,
+            "{open} open, {blocked} blocked"
+        );
+    }
+
+    #[test]
+    fn contacts_since_the_last_rebuild_equal_a_fresh_search() {
+        let pos = swarm(30, 9);
+        let mut near = Neighbourhood::new(Grid::new(1.3, 0.735), 0.735);
+        near.rebuild(&pos);
+        let mut grid = Grid::new(1.3, 0.2);
+        for step in [0.0f32, 0.01, 0.1, 0.3] {
+            let moved: Vec<Vec2> = pos
+                .iter()
+                .enumerate()
+                .map(|(i, p)| *p + Vec2::from_angle(i as f32) * step)
+                .collect();
+            let fresh: Vec<(u32, u32)> = grid
+                .close_pairs(&moved, 0.2)
+                .iter()
+                .map(|p| (p.i, p.j))
+                .collect();
+            let mut since = vec![];
+            let known = near.close_pairs_since(&moved, 0.2, &mut since);
+            // 0.2 + 2 × 0.3 is beyond the reach: the neighbourhood cannot vouch for that move.
+            assert_eq!(known, step < 0.25, "step {step}");
+            if known {
+                assert_eq!(since, fresh, "step {step}");
+                assert!(!fresh.is_empty());
+            }
+        }
     }
 }

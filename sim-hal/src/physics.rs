@@ -93,22 +93,18 @@ impl World {
     /// Removes the overlaps the last motion created.
     fn resolve_contacts(&mut self) {
         let n = self.pos.len();
-        self.fine.rebuild(&self.pos);
         let s = &mut self.scratch;
         s.moved.clear();
         s.moved
             .extend(self.pos.iter().zip(&s.prev_pos).map(|(a, b)| *a - *b));
         // Candidate contacts, found once; relaxation moves robots by less than the margin.
-        s.pairs.clear();
         s.near_walls.clear();
         let reach = 2.0 * BODY_RADIUS + CONTACT_MARGIN;
-        let pairs = &mut s.pairs;
-        let pos = &self.pos;
-        self.fine.for_each_pair(|i, j| {
-            if (pos[j] - pos[i]).length_squared() < reach * reach {
-                pairs.push((i.min(j) as u32, i.max(j) as u32));
-            }
-        });
+        s.pairs.clear();
+        if !self.near.close_pairs_since(&self.pos, reach, &mut s.pairs) {
+            let found = self.fine.close_pairs(&self.pos, reach);
+            s.pairs.extend(found.iter().map(|p| (p.i, p.j)));
+        }
         for i in 0..n {
             let p = self.pos[i];
             if clear_of_walls(self.inner_min, p, BODY_RADIUS + CONTACT_MARGIN) {
@@ -120,7 +116,6 @@ impl World {
                 }
             }
         }
-        s.pairs.sort_unstable();
         let min = 2.0 * BODY_RADIUS;
         for _ in 0..RELAXATION_PASSES {
             let mut worst = 0.0f32;

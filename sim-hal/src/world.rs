@@ -141,7 +141,6 @@ pub struct World {
     /// Commanded wheel speeds (left, right), cm/s.
     pub(crate) wheels: Vec<(f32, f32)>,
     pub(crate) fine: Grid,
-    pub(crate) coarse: Grid,
     pub(crate) near: Neighbourhood,
     pub(crate) streams: Streams,
     carrying: Vec<bool>,
@@ -194,8 +193,7 @@ impl World {
             facing: Vec::with_capacity(n),
             wheels: vec![(0.0, 0.0); n],
             fine: Grid::new(extent, FINE_CELL),
-            coarse: Grid::new(extent, COARSE_CELL),
-            near: Neighbourhood::default(),
+            near: Neighbourhood::new(Grid::new(extent, COARSE_CELL), COARSE_CELL),
             streams: Streams {
                 wheels: Stream::new(seed, Purpose::Wheels),
                 proximity: Stream::new(seed, Purpose::Proximity),
@@ -273,9 +271,7 @@ impl World {
 
     /// Recomputes who is near whom after robots moved.
     pub(crate) fn refresh_indices(&mut self) {
-        self.coarse.rebuild(&self.pos);
-        self.near
-            .rebuild(&self.coarse, &self.pos, COARSE_CELL, RAB_RANGE);
+        self.near.rebuild(&self.pos);
     }
 
     pub(crate) fn check_robot(&self, robot: usize) -> Result<(), SimError> {
