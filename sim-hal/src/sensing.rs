@@ -5,7 +5,7 @@ use crate::model::{BODY_HEIGHT, PROXIMITY_RANGE, PROXIMITY_RING_RADIUS};
 use crate::sensors::{
     light_angle_factor, light_response, proximity_response, Packet, SensorReadings,
 };
-use crate::world::World;
+use crate::world::{clear_of_walls, World};
 use pfsm_shared::robot::{BODY_RADIUS, GROUND_SENSOR_OFFSETS, PROXIMITY_SENSORS, RAB_RANGE};
 
 /// Centre-to-centre distance within which another robot can meet a proximity ray.
@@ -13,6 +13,11 @@ const RAY_REACH: f32 = PROXIMITY_RING_RADIUS + PROXIMITY_RANGE + BODY_RADIUS;
 /// Bodies within [`RAY_REACH`] kept on the stack for the rays (non-overlapping bodies that close
 /// number at most a dozen; more fall back to scanning the neighbourhood per ray).
 const MAX_RAY_BODIES: usize = 16;
+
+/// The bit set of walls `0..count` (at most [`crate::mission::MAX_WALLS`]).
+fn every_wall(count: usize) -> u64 {
+    u64::MAX.checked_shr(64 - count as u32).unwrap_or(0)
+}
 
 impl World {
     pub(crate) fn sense_robot(&mut self, robot: usize, out: &mut SensorReadings) {
@@ -107,19 +112,30 @@ impl World {
                 && segment_enters_disc(Vec2::default(), to_light, n.rel, BODY_RADIUS)
                     .is_some_and(|t| t * height <= BODY_HEIGHT)
         });
-        occluded
-            || !self.clear_of_walls(p, horizontal * self.light_climb)
-                && self.walls.iter().any(|w| {
-                    let wall_reach = if height > w.height {
-                        horizontal * w.height / height
-                    } else {
-                        horizontal
-                    };
-                    w.plane_distance(p) <= wall_reach
-                        && w.rect
-                            .segment_enters(p, to_light)
-                            .is_some_and(|t| t * height <= w.height)
-                })
+        if occluded {
+            return true;
+        }
+        let mut candidates = self.light_walls;
+        if !clear_of_walls(self.light_inner_min, p, 0.0) {
+            candidates = every_wall(self.walls.len());
+        }
+        while candidates != 0 {
+            let w = &self.walls[candidates.trailing_zeros() as usize];
+            candidates &= candidates - 1;
+            let wall_reach = if height > w.height {
+                horizontal * w.height / height
+            } else {
+                horizontal
+            };
+            if w.plane_distance(p) <= wall_reach
+                && w.rect
+                    .segment_enters(p, to_light)
+                    .is_some_and(|t| t * height <= w.height)
+            {
+                return true;
+            }
+        }
+        false
     }
 
     fn sense_light(&mut self, robot: usize, out: &mut [f32; PROXIMITY_SENSORS]) {
@@ -131,10 +147,13 @@ impl World {
                 let distance = (to_light.length_squared() + light.height * light.height).sqrt();
                 let base = light_response(distance / light.intensity);
                 if base > 0.0 {
-                    let angle = to_light.y.atan2(to_light.x) - self.heading[robot];
+                    let bearing =
+                        normalize_angle(to_light.y.atan2(to_light.x) - self.heading[robot]);
                     for (reading, sensor) in out.iter_mut().zip(self.light_angles) {
-                        *reading +=
-                            base * light_angle_factor(normalize_angle(angle - sensor).abs());
+                        // Both in (−π, π]: the angular distance without wrapping loops.
+                        let apart = (bearing - sensor).abs();
+                        let angular_distance = apart.min(core::f32::consts::TAU - apart);
+                        *reading += base * light_angle_factor(angular_distance);
                     }
                 }
             }

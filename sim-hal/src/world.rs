@@ -128,11 +128,14 @@ pub struct World {
     /// `p` is at least this minus `|p|`, which lets sensors and contacts skip all walls at once
     /// for robots far from every wall.
     pub(crate) inner_min: f32,
-    /// Largest share of the way to the light over which a wall can stand in the light's path
-    /// (`min(1, wall height / light height)` over the walls; 0 without walls or light).
-    pub(crate) light_climb: f32,
+    /// Walls (bit set) with the light beyond their inner face.
+    pub(crate) light_walls: u64,
+    /// Smallest inner-face offset of the other walls (`+∞` if none): a robot closer to the origin
+    /// than this is, like the light, inside each of them, so none of them can block its view.
+    pub(crate) light_inner_min: f32,
     /// Proximity ray directions in the body frame.
     pub(crate) ray_dirs: [Vec2; PROXIMITY_SENSORS],
+    /// Light sensor directions in (−π, π].
     pub(crate) light_angles: [f32; PROXIMITY_SENSORS],
     pub(crate) pos: Vec<Vec2>,
     pub(crate) heading: Vec<f32>,
@@ -174,20 +177,29 @@ impl World {
             })
             .collect();
         let inner_min = walls.iter().map(|w| w.inner).fold(f32::INFINITY, f32::min);
-        let light_climb = mission.light.map_or(0.0, |light| {
+        // Walls with the light beyond their inner face: the only ones that can stand between the
+        // light and a robot inside every other wall's inner face.
+        let (light_walls, light_inner_min) = mission.light.map_or((0, f32::INFINITY), |light| {
             walls
                 .iter()
-                .map(|w| (w.height / light.height).min(1.0))
-                .fold(0.0, f32::max)
+                .enumerate()
+                .fold((0u64, f32::INFINITY), |(set, min), (k, w)| {
+                    if w.plane_distance(light.position) <= CLEARANCE_SLACK {
+                        (set | 1 << k, min)
+                    } else {
+                        (set, min.min(w.inner))
+                    }
+                })
         });
         let extent = mission.arena.extent().max(1.0) + 0.1;
         let n = mission.robots;
         let mut world = World {
             ray_dirs: mission.proximity_rays.angles().map(Vec2::from_angle),
-            light_angles: SENSOR_ANGLES,
+            light_angles: SENSOR_ANGLES.map(crate::geometry::normalize_angle),
             walls,
             inner_min,
-            light_climb,
+            light_walls,
+            light_inner_min,
             pos: Vec::with_capacity(n),
             heading: Vec::with_capacity(n),
             facing: Vec::with_capacity(n),

@@ -209,10 +209,34 @@ fn light_is_occluded_by_a_close_robot_only() {
     assert_eq!(read(&mut w, 0).light, [0.0; 8]);
     // Far along the same line: the ray has climbed above its 7.6 cm body.
     arrange(&mut w, &[(0.0, 0.0, 0.0), (0.0, -0.5, 0.0)]);
-    assert_eq!(read(&mut w, 0).light, expected_light(0.0, 0.0, 0.0));
+    let seen = read(&mut w, 0).light;
+    for (got, want) in seen.iter().zip(expected_light(0.0, 0.0, 0.0)) {
+        assert!((got - want).abs() < 1e-6, "{seen:?}");
+    }
+    assert!(seen.iter().any(|v| *v > 0.2));
     // Next to the south wall: walls never block the light (it is 0.75 m up, they are 8 cm).
     arrange(&mut w, &[(0.0, -1.18, 0.0)]);
     assert!(read(&mut w, 0).light.iter().any(|v| *v > 0.5));
+}
+
+#[test]
+fn a_wall_blocks_the_light_only_where_the_ray_is_below_its_top() {
+    let mut m = exact(1);
+    m.light = Some(Light {
+        position: Vec2::new(0.0, -2.0),
+        height: 0.75,
+        intensity: 5.0,
+    });
+    for wall in &mut m.arena.walls {
+        wall.height = 0.3;
+    }
+    let mut w = world(m);
+    // 1 m from the light: the ray meets the south wall 17 cm up.
+    arrange(&mut w, &[(0.0, -1.0, 0.0)]);
+    assert_eq!(read(&mut w, 0).light, [0.0; 8]);
+    // 3 m away it passes the wall 56 cm up.
+    arrange(&mut w, &[(0.0, 1.0, 0.0)]);
+    assert!(read(&mut w, 0).light.iter().any(|v| *v > 0.2));
 }
 
 #[test]
