@@ -21,7 +21,6 @@ pub(crate) struct Stream {
     state: u64,
     /// The second uniform of the last output, if not used yet.
     spare: Option<u32>,
-    spare_normal: Option<f32>,
 }
 
 /// SplitMix64 finaliser: spreads a user seed over all 64 bits.
@@ -37,7 +36,6 @@ impl Stream {
         Self {
             state: mix(seed ^ mix(purpose as u64)),
             spare: None,
-            spare_normal: None,
         }
     }
 
@@ -85,7 +83,20 @@ impl Stream {
             self.spare = None;
             start = 1;
         }
-        let mut pairs = values[start..].chunks_exact_mut(2);
+        // Eight values at a time: four generator steps, then arithmetic that vectorises.
+        let mut octets = values[start..].chunks_exact_mut(8);
+        for octet in &mut octets {
+            let mut bits = [0i32; 8];
+            for pair in bits.chunks_exact_mut(2) {
+                let x = self.next_u64();
+                pair[0] = (x >> 40) as i32;
+                pair[1] = ((x >> 16) & 0xFF_FFFF) as i32;
+            }
+            for (v, b) in octet.iter_mut().zip(bits) {
+                *v += half * (2.0 * (b as f32 * UNIT) - 1.0);
+            }
+        }
+        let mut pairs = octets.into_remainder().chunks_exact_mut(2);
         for pair in &mut pairs {
             let x = self.next_u64();
             pair[0] += half * (2.0 * ((x >> 40) as f32 * UNIT) - 1.0);
@@ -96,26 +107,123 @@ impl Stream {
         }
     }
 
-    /// True with probability `p`.
+    /// Uniform in (0, 1] with 53 bits.
     #[inline]
-    pub(crate) fn bernoulli(&mut self, p: f32) -> bool {
-        self.unit() < p
+    fn open_unit(&mut self) -> f64 {
+        ((self.next_u64() >> 11) + 1) as f64 * (1.0 / (1u64 << 53) as f64)
     }
 
-    /// Standard normal (Marsaglia's polar method, both values used).
+    /// Standard normal, by Marsaglia and Tsang's ziggurat: one generator step and a table
+    /// lookup for 98.8 % of the draws, exact in the tail.
+    #[inline]
     pub(crate) fn normal(&mut self) -> f32 {
-        if let Some(z) = self.spare_normal.take() {
-            return z;
-        }
+        let z = ziggurat();
         loop {
-            let u = 2.0 * self.unit() - 1.0;
-            let v = 2.0 * self.unit() - 1.0;
-            let s = u * u + v * v;
-            if s > 0.0 && s < 1.0 {
-                let m = (-2.0 * s.ln() / s).sqrt();
-                self.spare_normal = Some(v * m);
-                return u * m;
+            let bits = self.next_u64();
+            let layer = (bits & (LAYERS as u64 - 1)) as usize;
+            // Uniform in [−1, 1) from the 53 bits the layer index does not use.
+            let u = (bits >> 11) as f64 * (2.0 / (1u64 << 53) as f64) - 1.0;
+            let x = u * z.x[layer];
+            if x.abs() < z.x[layer + 1] {
+                return x as f32;
             }
+            if layer == 0 {
+                // The tail beyond R, by Marsaglia's exponential method.
+                loop {
+                    let a = -self.open_unit().ln() / ZIGGURAT_R;
+                    let b = -self.open_unit().ln();
+                    if 2.0 * b > a * a {
+                        return (ZIGGURAT_R + a).copysign(u) as f32;
+                    }
+                }
+            }
+            // The wedge between the layer's rectangle and the curve.
+            let y = z.f[layer] + self.open_unit() * (z.f[layer + 1] - z.f[layer]);
+            if y < (-0.5 * x * x).exp() {
+                return x as f32;
+            }
+        }
+    }
+}
+
+/// Layers of the normal ziggurat.
+const LAYERS: usize = 128;
+/// Right edge of the base layer of the 128-layer normal ziggurat (Marsaglia & Tsang 2000).
+const ZIGGURAT_R: f64 = 3.442619855899;
+/// Area of each layer (and of the base layer with its tail).
+const ZIGGURAT_AREA: f64 = 9.912_563_035_262_17e-3;
+
+/// The ziggurat's layer edges `x[i]` (x[0] the base layer's pseudo-width, x[1] = R, x[LAYERS]
+/// = 0) and the curve there, `f[i] = exp(−x[i]²/2)`.
+struct Ziggurat {
+    x: [f64; LAYERS + 1],
+    f: [f64; LAYERS + 1],
+}
+
+fn ziggurat() -> &'static Ziggurat {
+    static TABLES: std::sync::OnceLock<Ziggurat> = std::sync::OnceLock::new();
+    TABLES.get_or_init(|| {
+        let curve = |x: f64| (-0.5 * x * x).exp();
+        let mut x = [0.0; LAYERS + 1];
+        x[0] = ZIGGURAT_AREA / curve(ZIGGURAT_R);
+        x[1] = ZIGGURAT_R;
+        for i in 1..LAYERS - 1 {
+            x[i + 1] = (-2.0 * (ZIGGURAT_AREA / x[i] + curve(x[i])).ln()).sqrt();
+        }
+        x[LAYERS] = 0.0;
+        let mut f = x.map(curve);
+        // The base layer's rectangle reaches the curve's value at R.
+        f[0] = curve(ZIGGURAT_R);
+        Ziggurat { x, f }
+    })
+}
+
+/// Independent losses, each with chance `p`, drawn as the lengths of the runs of losses
+/// between two survivals (geometric): one draw per survivor instead of one per trial — most
+/// range-and-bearing messages are lost. The same distribution as a Bernoulli draw per trial.
+#[derive(Clone, Debug)]
+pub(crate) struct Losses {
+    stream: Stream,
+    p: f32,
+    /// `ln p`, for the run lengths.
+    ln_p: f64,
+    /// Losses before the next survival.
+    left: u64,
+}
+
+impl Losses {
+    pub(crate) fn new(stream: Stream, p: f32) -> Self {
+        let mut losses = Losses {
+            stream,
+            p,
+            ln_p: (p as f64).ln(),
+            left: 0,
+        };
+        losses.left = losses.run();
+        losses
+    }
+
+    /// Length of the next run of losses: P(k) = p^k (1 − p).
+    fn run(&mut self) -> u64 {
+        if self.p <= 0.0 {
+            0
+        } else if self.p >= 1.0 {
+            u64::MAX
+        } else {
+            // ⌊ln U / ln p⌋ for U uniform in (0, 1]; saturates for astronomically long runs.
+            (self.stream.open_unit().ln() / self.ln_p) as u64
+        }
+    }
+
+    /// Whether the next trial is a loss.
+    #[inline]
+    pub(crate) fn lost(&mut self) -> bool {
+        if self.left > 0 {
+            self.left -= 1;
+            true
+        } else {
+            self.left = self.run();
+            false
         }
     }
 }
@@ -138,7 +246,16 @@ mod tests {
 
     #[test]
     fn batched_noise_equals_one_at_a_time() {
-        for (offset, len) in [(0, 8), (1, 8), (0, 3), (1, 3), (1, 1), (0, 0)] {
+        for (offset, len) in [
+            (0, 8),
+            (1, 8),
+            (0, 3),
+            (1, 3),
+            (1, 1),
+            (0, 0),
+            (0, 19),
+            (1, 26),
+        ] {
             let mut a = Stream::new(3, Purpose::Light);
             let mut b = a.clone();
             for _ in 0..offset {
@@ -150,6 +267,53 @@ mod tests {
             a.add_symmetric(&mut x, 0.05);
             assert_eq!(x, y, "offset {offset}, len {len}");
             assert_eq!(a.unit(), b.unit());
+        }
+    }
+
+    #[test]
+    fn normal_follows_the_standard_normal_cdf() {
+        let mut s = Stream::new(2, Purpose::Wheels);
+        let n = 1_000_000;
+        let draws: Vec<f64> = (0..n).map(|_| s.normal() as f64).collect();
+        // Φ at a few points (the tail beyond R = 3.44 included).
+        for (x, phi) in [
+            (-3.5, 2.326_290_790_355_25e-4),
+            (-2.0, 0.022_750_131_948_179),
+            (-1.0, 0.158_655_253_931_457),
+            (-0.3, 0.382_088_577_811_047),
+            (0.0, 0.5),
+            (0.7, 0.758_036_347_776_927),
+            (1.5, 0.933_192_798_731_142),
+            (3.0, 0.998_650_101_968_37),
+            (3.6, 0.999_840_891_409_842),
+        ] {
+            let below = draws.iter().filter(|&&z| z < x).count() as f64 / n as f64;
+            let se = (phi * (1.0 - phi) / n as f64).sqrt();
+            assert!(
+                (below - phi).abs() < 4.0 * se + 1e-9,
+                "P(z < {x}) = {below}, Φ = {phi}"
+            );
+        }
+    }
+
+    #[test]
+    fn losses_are_independent_with_the_given_chance() {
+        for p in [0.0f32, 0.3, 0.85, 1.0] {
+            let mut losses = Losses::new(Stream::new(4, Purpose::RangeAndBearing), p);
+            let n = 400_000;
+            let seq: Vec<bool> = (0..n).map(|_| losses.lost()).collect();
+            let rate = seq.iter().filter(|&&l| l).count() as f64 / n as f64;
+            let p = p as f64;
+            let se = (p * (1.0 - p) / n as f64).sqrt();
+            assert!((rate - p).abs() <= 4.0 * se, "p {p}: rate {rate}");
+            // A loss after a loss is as likely as after a survival.
+            let after_loss = seq.windows(2).filter(|w| w[0]);
+            let (pairs, both) = after_loss.fold((0, 0), |(n, k), w| (n + 1, k + w[1] as usize));
+            if pairs > 0 && p < 1.0 {
+                let cond = both as f64 / pairs as f64;
+                let se = (p * (1.0 - p) / pairs as f64).sqrt();
+                assert!((cond - p).abs() <= 4.0 * se, "p {p}: after a loss {cond}");
+            }
         }
     }
 

@@ -183,14 +183,13 @@ impl World {
 
     fn sense_packets(&mut self, robot: usize, out: &mut Vec<Packet>) {
         out.clear();
-        let loss = self.mission.noise.rab_loss;
         // Loss is drawn for every sender in range, in id order, before line of sight is decided:
         // most messages are lost, and those need no sight test.
         for sender in self.near.of(robot) {
             if sender.distance >= RAB_RANGE {
                 continue;
             }
-            if loss > 0.0 && self.streams.rab.bernoulli(loss) {
+            if self.streams.rab.lost() {
                 continue;
             }
             if !self.near.in_sight(robot, sender) {

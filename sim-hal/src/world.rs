@@ -5,7 +5,7 @@ use crate::grid::Grid;
 use crate::mission::{Mission, MissionError, Placement, ScoreRule};
 use crate::model::PROXIMITY_RING_RADIUS;
 use crate::neighbourhood::Neighbourhood;
-use crate::rng::{Purpose, Stream};
+use crate::rng::{Losses, Purpose, Stream};
 use crate::sensors::SensorReadings;
 use core::fmt;
 use pfsm_shared::robot::{BODY_RADIUS, PROXIMITY_SENSORS, RAB_RANGE, SENSOR_ANGLES};
@@ -109,7 +109,8 @@ pub(crate) struct Streams {
     pub(crate) proximity: Stream,
     pub(crate) light: Stream,
     pub(crate) ground: Stream,
-    pub(crate) rab: Stream,
+    /// Range-and-bearing message losses.
+    pub(crate) rab: Losses,
 }
 
 /// Cell of the fine grid used for contacts.
@@ -211,7 +212,10 @@ impl World {
                 proximity: Stream::new(seed, Purpose::Proximity),
                 light: Stream::new(seed, Purpose::Light),
                 ground: Stream::new(seed, Purpose::Ground),
-                rab: Stream::new(seed, Purpose::RangeAndBearing),
+                rab: Losses::new(
+                    Stream::new(seed, Purpose::RangeAndBearing),
+                    mission.noise.rab_loss,
+                ),
             },
             carrying: vec![false; n],
             score: 0.0,
