@@ -96,6 +96,45 @@ pub fn normalize_angle(angle: f32) -> f32 {
     a
 }
 
+/// The angle of `(x, y)` in (−π, π], as `f32::atan2` but within 3·10⁻⁷ rad and without a call into
+/// the C library: the sensors take one per robot and message each step. `(0, 0)` gives 0.
+///
+/// The ratio of the smaller to the larger coordinate is brought below tan(π/12) with
+/// atan t = π/6 + atan((√3·t − 1)/(√3 + t)); there the Taylor series to t¹¹ is exact to 3·10⁻⁹.
+#[inline]
+pub fn atan2(y: f32, x: f32) -> f32 {
+    use core::f32::consts::{FRAC_PI_2, FRAC_PI_6, PI};
+    const SQRT_3: f32 = 1.732_050_8;
+    const TAN_PI_12: f32 = 0.267_949_2;
+    let (ax, ay) = (x.abs(), y.abs());
+    let (small, large) = if ay > ax { (ax, ay) } else { (ay, ax) };
+    if large == 0.0 {
+        return 0.0;
+    }
+    let t = small / large;
+    let (t, base) = if t > TAN_PI_12 {
+        ((SQRT_3 * t - 1.0) / (SQRT_3 + t), FRAC_PI_6)
+    } else {
+        (t, 0.0)
+    };
+    let t2 = t * t;
+    let series = 1.0
+        - t2 * (1.0 / 3.0
+            - t2 * (1.0 / 5.0 - t2 * (1.0 / 7.0 - t2 * (1.0 / 9.0 - t2 * (1.0 / 11.0)))));
+    let mut angle = base + t * series;
+    if ay > ax {
+        angle = FRAC_PI_2 - angle;
+    }
+    if x < 0.0 {
+        angle = PI - angle;
+    }
+    if y < 0.0 {
+        -angle
+    } else {
+        angle
+    }
+}
+
 /// Fraction `t ∈ [0, 1]` of the segment `start → start + delta` where it enters the disc, if it does.
 pub fn segment_enters_disc(start: Vec2, delta: Vec2, centre: Vec2, radius: f32) -> Option<f32> {
     let f = start - centre;
@@ -210,6 +249,32 @@ mod tests {
             .is_none());
         assert!((r.distance(Vec2::new(0.9, 0.0)) - 0.095).abs() < 1e-6);
         assert!((r.distance(Vec2::new(1.0, 0.43)) - 0.1).abs() < 1e-6);
+    }
+
+    #[test]
+    fn atan2_is_within_three_tenths_of_a_microradian() {
+        let mut worst = 0.0f64;
+        for i in 0..2000 {
+            for r in [1e-3f32, 0.07, 0.5, 2.4] {
+                let a = i as f64 * core::f64::consts::TAU / 2000.0 + 1e-4;
+                let (x, y) = ((a.cos() as f32) * r, (a.sin() as f32) * r);
+                let exact = (y as f64).atan2(x as f64);
+                let got = atan2(y, x) as f64;
+                worst = worst.max((got - exact).abs());
+            }
+        }
+        assert!(worst < 3e-7, "{worst}");
+        for (y, x) in [
+            (0.0, 1.0),
+            (1.0, 0.0),
+            (0.0, -1.0),
+            (-1.0, 0.0),
+            (1.0, 1.0),
+            (-1.0, -1.0),
+        ] {
+            assert!((atan2(y, x) - y.atan2(x)).abs() < 3e-7, "({y}, {x})");
+        }
+        assert_eq!(atan2(0.0, 0.0), 0.0);
     }
 
     #[test]

@@ -1,6 +1,6 @@
 //! The ARGoS e-puck sensor models evaluated on the current poses.
 
-use crate::geometry::{normalize_angle, segment_enters_disc, Vec2};
+use crate::geometry::{atan2, normalize_angle, segment_enters_disc, Vec2};
 use crate::model::{BODY_HEIGHT, PROXIMITY_RANGE, PROXIMITY_RING_RADIUS};
 use crate::sensors::{
     light_angle_factor, light_response, proximity_response, Packet, SensorReadings,
@@ -148,7 +148,7 @@ impl World {
                 let base = light_response(distance / light.intensity);
                 if base > 0.0 {
                     let bearing =
-                        normalize_angle(to_light.y.atan2(to_light.x) - self.heading[robot]);
+                        normalize_angle(atan2(to_light.y, to_light.x) - self.heading[robot]);
                     for (reading, sensor) in out.iter_mut().zip(self.light_angles) {
                         // Both in (−π, π]: the angular distance without wrapping loops.
                         let apart = (bearing - sensor).abs();
@@ -198,7 +198,7 @@ impl World {
             out.push(Packet {
                 sender: sender.other as u16,
                 range_cm: sender.distance * 100.0 - 7.0,
-                bearing: normalize_angle(sender.rel.y.atan2(sender.rel.x) - self.heading[robot]),
+                bearing: normalize_angle(atan2(sender.rel.y, sender.rel.x) - self.heading[robot]),
             });
         }
         // Nearest first (ties by id), whatever order the neighbourhood lists them in.
