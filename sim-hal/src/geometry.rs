@@ -96,6 +96,23 @@ pub fn normalize_angle(angle: f32) -> f32 {
     a
 }
 
+/// `(sin x, cos x)`; for |x| ≤ 1 (a robot's turn in one step) by their Taylor series to x¹¹ (exact
+/// to 2·10⁻⁹, no call into the C library), beyond by `f32::sin_cos`.
+#[inline]
+pub fn sin_cos(x: f32) -> (f32, f32) {
+    if x.abs() > 1.0 {
+        return x.sin_cos();
+    }
+    let x2 = x * x;
+    let sin = x
+        * (1.0
+            - x2 / 6.0
+                * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0 * (1.0 - x2 / 72.0 * (1.0 - x2 / 110.0)))));
+    let cos = 1.0
+        - x2 / 2.0 * (1.0 - x2 / 12.0 * (1.0 - x2 / 30.0 * (1.0 - x2 / 56.0 * (1.0 - x2 / 90.0))));
+    (sin, cos)
+}
+
 /// The angle of `(x, y)` in (−π, π], as `f32::atan2` but within 3·10⁻⁷ rad and without a call into
 /// the C library: the sensors take one per robot and message each step. `(0, 0)` gives 0.
 ///
@@ -249,6 +266,19 @@ mod tests {
             .is_none());
         assert!((r.distance(Vec2::new(0.9, 0.0)) - 0.095).abs() < 1e-6);
         assert!((r.distance(Vec2::new(1.0, 0.43)) - 0.1).abs() < 1e-6);
+    }
+
+    #[test]
+    fn sin_cos_matches_the_library() {
+        for i in -3000..=3000 {
+            let x = i as f32 * 1e-3;
+            let (s, c) = sin_cos(x);
+            let (es, ec) = (x as f64).sin_cos();
+            assert!(
+                (s as f64 - es).abs() < 2e-7 && (c as f64 - ec).abs() < 2e-7,
+                "{x}"
+            );
+        }
     }
 
     #[test]

@@ -7,7 +7,7 @@
 //! neither did), a robot–wall overlap by the robot alone. A robot still overlapping after the
 //! relaxation passes goes back to its previous pose, which was overlap-free.
 
-use crate::geometry::{normalize_angle, Vec2};
+use crate::geometry::{normalize_angle, sin_cos, Vec2};
 use crate::world::{clear_of_walls, World};
 use pfsm_shared::robot::{BODY_RADIUS, CONTROL_PERIOD_MS, INTER_WHEEL_DISTANCE};
 
@@ -36,7 +36,7 @@ pub fn drive(
     if turn == 0.0 {
         return (position + facing * (v * dt), heading, facing);
     }
-    let (s, c) = turn.sin_cos();
+    let (s, c) = sin_cos(turn);
     let new_facing = facing.rotate(c, s);
     let delta = if turn.abs() < 1e-4 {
         // Chord of a nearly straight arc: direction at mid-turn, length v·dt.

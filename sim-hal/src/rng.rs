@@ -83,20 +83,7 @@ impl Stream {
             self.spare = None;
             start = 1;
         }
-        // Eight values at a time: four generator steps, then arithmetic that vectorises.
-        let mut octets = values[start..].chunks_exact_mut(8);
-        for octet in &mut octets {
-            let mut bits = [0i32; 8];
-            for pair in bits.chunks_exact_mut(2) {
-                let x = self.next_u64();
-                pair[0] = (x >> 40) as i32;
-                pair[1] = ((x >> 16) & 0xFF_FFFF) as i32;
-            }
-            for (v, b) in octet.iter_mut().zip(bits) {
-                *v += half * (2.0 * (b as f32 * UNIT) - 1.0);
-            }
-        }
-        let mut pairs = octets.into_remainder().chunks_exact_mut(2);
+        let mut pairs = values[start..].chunks_exact_mut(2);
         for pair in &mut pairs {
             let x = self.next_u64();
             pair[0] += half * (2.0 * ((x >> 40) as f32 * UNIT) - 1.0);

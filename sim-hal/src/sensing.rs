@@ -171,9 +171,16 @@ impl World {
         let p = self.pos[robot];
         let f = self.facing[robot];
         let noise = self.mission.noise.ground;
+        // Most of the time the whole underside is one colour: one look at the floor for all three.
+        let uniform = self
+            .mission
+            .floor
+            .uniform_around(p, self.ground_sensor_reach);
         for (k, &(dx, dy)) in GROUND_SENSOR_OFFSETS.iter().enumerate() {
-            let at = p + Vec2::new(dx, dy).rotate(f.x, f.y);
-            let mut reading = self.mission.floor.grey_at(at);
+            let mut reading = uniform.unwrap_or_else(|| {
+                let at = p + Vec2::new(dx, dy).rotate(f.x, f.y);
+                self.mission.floor.grey_at(at)
+            });
             if noise > 0.0 {
                 reading += self.streams.ground.symmetric(noise);
             }

@@ -8,7 +8,9 @@ use crate::neighbourhood::Neighbourhood;
 use crate::rng::{Losses, Purpose, Stream};
 use crate::sensors::SensorReadings;
 use core::fmt;
-use pfsm_shared::robot::{BODY_RADIUS, PROXIMITY_SENSORS, RAB_RANGE, SENSOR_ANGLES};
+use pfsm_shared::robot::{
+    BODY_RADIUS, GROUND_SENSOR_OFFSETS, PROXIMITY_SENSORS, RAB_RANGE, SENSOR_ANGLES,
+};
 
 /// Where a robot is: centre in metres, heading in radians counter-clockwise from +x, (−π, π].
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -136,6 +138,8 @@ pub struct World {
     pub(crate) light_inner_min: f32,
     /// Proximity ray directions in the body frame.
     pub(crate) ray_dirs: [Vec2; PROXIMITY_SENSORS],
+    /// Distance of the farthest ground sensor from the robot's centre.
+    pub(crate) ground_sensor_reach: f32,
     /// Light sensor directions in (−π, π].
     pub(crate) light_angles: [f32; PROXIMITY_SENSORS],
     pub(crate) pos: Vec<Vec2>,
@@ -197,6 +201,10 @@ impl World {
         let mut world = World {
             ray_dirs: mission.proximity_rays.angles().map(Vec2::from_angle),
             light_angles: SENSOR_ANGLES.map(crate::geometry::normalize_angle),
+            ground_sensor_reach: GROUND_SENSOR_OFFSETS
+                .iter()
+                .map(|&(x, y)| Vec2::new(x, y).length())
+                .fold(0.0, f32::max),
             walls,
             inner_min,
             light_walls,
