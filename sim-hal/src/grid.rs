@@ -10,6 +10,7 @@ const NONE: u32 = u32::MAX;
 
 /// Swarms up to this size find close pairs by testing every pair.
 pub(crate) const ALL_PAIRS_UP_TO: usize = 48;
+const _: () = assert!(ALL_PAIRS_UP_TO <= 64, "close robots are kept as a 64-bit set");
 
 /// Two robots closer than a query's reach: `i < j`, `rel = pos[j] − pos[i]`, `d2 = |rel|²`.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -96,7 +97,6 @@ impl Grid {
         let n = pos.len();
         let r2 = reach * reach;
         if n <= ALL_PAIRS_UP_TO {
-            // Every pair is written, and kept by advancing the count: no branch to mispredict.
             // The buffer keeps its length between calls, so it is not cleared each time.
             let all = n * n.saturating_sub(1) / 2;
             if self.found.len() < all {
@@ -104,16 +104,22 @@ impl Grid {
             }
             let mut len = 0;
             for (i, &p) in pos.iter().enumerate() {
-                for (j, &q) in pos.iter().enumerate().skip(i + 1) {
-                    let rel = q - p;
-                    let d2 = rel.length_squared();
+                // The later robots that are close, as a bit set: no branch per pair.
+                let mut close = 0u64;
+                for (k, &q) in pos[i + 1..].iter().enumerate() {
+                    close |= (((q - p).length_squared() < r2) as u64) << k;
+                }
+                while close != 0 {
+                    let j = i + 1 + close.trailing_zeros() as usize;
+                    close &= close - 1;
+                    let rel = pos[j] - p;
                     self.found[len] = ClosePair {
                         i: i as u32,
                         j: j as u32,
                         rel,
-                        d2,
+                        d2: rel.length_squared(),
                     };
-                    len += (d2 < r2) as usize;
+                    len += 1;
                 }
             }
             return &self.found[..len];
