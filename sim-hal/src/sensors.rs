@@ -48,13 +48,11 @@ pub fn light_response(scaled_distance: f32) -> f32 {
 }
 
 /// Share of the light a sensor `angular_distance` ∈ [0, π] away from the light direction gets.
+/// (Linear from 1 at the light to 0 at π/2 and beyond; written without a branch, so the eight
+/// sensors are computed together.)
+#[inline]
 pub fn light_angle_factor(angular_distance: f32) -> f32 {
-    use core::f32::consts::{FRAC_PI_2, PI};
-    if angular_distance < FRAC_PI_2 {
-        1.0 - 2.0 * angular_distance / PI
-    } else {
-        0.0
-    }
+    (1.0 - angular_distance * (2.0 / core::f32::consts::PI)).max(0.0)
 }
 
 #[cfg(test)]
