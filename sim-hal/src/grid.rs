@@ -10,7 +10,10 @@ const NONE: u32 = u32::MAX;
 
 /// Swarms up to this size find close pairs by testing every pair.
 pub(crate) const ALL_PAIRS_UP_TO: usize = 48;
-const _: () = assert!(ALL_PAIRS_UP_TO <= 64, "close robots are kept as a 64-bit set");
+const _: () = assert!(
+    ALL_PAIRS_UP_TO <= 64,
+    "close robots are kept as a 64-bit set"
+);
 
 /// Two robots closer than a query's reach: `i < j`, `rel = pos[j] − pos[i]`, `d2 = |rel|²`.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]

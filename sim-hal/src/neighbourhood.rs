@@ -133,7 +133,8 @@ impl Neighbourhood {
             .map(|(a, b)| (*a - *b).length_squared())
             .fold(0.0f32, f32::max);
         // A pair closer than `reach` now was closer than `reach + 2·drift` then.
-        if !(reach + 2.0 * drift2.sqrt() + DRIFT_SLACK < self.reach) {
+        let covered = reach + 2.0 * drift2.sqrt() + DRIFT_SLACK < self.reach;
+        if !covered {
             return false;
         }
         let r2 = reach * reach;

@@ -18,6 +18,7 @@ use std::fmt;
 
 use super::layout::layout;
 use super::raster::{Raster, RasterError, Rgb};
+use crate::stats::quantile;
 
 /// A figure of box plots: panels side by side sharing one y axis.
 #[derive(Debug, Clone, PartialEq)]
@@ -136,14 +137,6 @@ pub fn box_stats(values: &[f64]) -> Option<BoxStats> {
             .filter(|v| *v < lower_whisker || *v > upper_whisker)
             .collect(),
     })
-}
-
-/// Type-7 quantile of a non-empty ascending sample.
-fn quantile(sorted: &[f64], p: f64) -> f64 {
-    let position = p * (sorted.len() - 1) as f64;
-    let low = position.floor() as usize;
-    let high = (low + 1).min(sorted.len() - 1);
-    sorted[low] + (position - low as f64) * (sorted[high] - sorted[low])
 }
 
 impl BoxPlot {

@@ -9,6 +9,7 @@ use rand_core::{RngCore, SeedableRng};
 use rand_pcg::Pcg64;
 
 use super::interval::{check_level, Interval};
+use super::quantile::quantile;
 use super::special::{normal_cdf, normal_quantile};
 
 /// How to bootstrap.
@@ -179,15 +180,6 @@ fn acceleration(jackknife: &[f64]) -> Option<f64> {
     })
 }
 
-/// Quantile of sorted values by linear interpolation between order statistics (R's type 7).
-fn quantile(sorted: &[f64], p: f64) -> f64 {
-    let position = p.clamp(0.0, 1.0) * (sorted.len() - 1) as f64;
-    let low = position.floor() as usize;
-    let high = (low + 1).min(sorted.len() - 1);
-    let fraction = position - low as f64;
-    sorted[low] + fraction * (sorted[high] - sorted[low])
-}
-
 /// Uniform integer in 0..n without modulo bias (rejection of the incomplete top block).
 fn uniform_below(rng: &mut Pcg64, n: usize) -> usize {
     let n = n as u64;
@@ -203,15 +195,6 @@ fn uniform_below(rng: &mut Pcg64, n: usize) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn quantile_interpolates_like_r_type_7() {
-        let v = [1.0, 2.0, 4.0, 8.0];
-        assert_eq!(quantile(&v, 0.0), 1.0);
-        assert_eq!(quantile(&v, 1.0), 8.0);
-        assert_eq!(quantile(&v, 0.5), 3.0);
-        assert_eq!(quantile(&v, 0.25), 1.75);
-    }
 
     #[test]
     fn acceleration_of_a_skewed_jackknife() {

@@ -5,7 +5,8 @@
 pub mod bootstrap;
 pub mod friedman;
 pub mod interval;
-mod rank;
+pub mod quantile;
+pub(crate) mod rank;
 pub mod special;
 pub mod table;
 pub mod two_sample;
@@ -15,5 +16,6 @@ pub use friedman::{
     friedman, nemenyi_critical_difference, nemenyi_q, FTest, Friedman, FriedmanError,
 };
 pub use interval::{student_t, Interval, IntervalError};
+pub use quantile::quantile;
 pub use table::{read_table, Table, TableError};
 pub use two_sample::{mann_whitney, welch, MannWhitney, TwoSampleError, Welch};

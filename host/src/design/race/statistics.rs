@@ -7,26 +7,12 @@
 //!
 //! Everything here works on costs (lower is better), as irace does.
 
+use crate::stats::rank::mid_ranks;
 use crate::stats::special::{chi_squared_sf as chi_square_sf, normal_cdf, student_t_quantile};
 
 /// Ranks of `values` (1 = lowest), ties sharing the average of their ranks.
 pub(crate) fn ranks(values: &[f64]) -> Vec<f64> {
-    let mut order: Vec<usize> = (0..values.len()).collect();
-    order.sort_by(|&a, &b| values[a].total_cmp(&values[b]));
-    let mut out = vec![0.0; values.len()];
-    let mut i = 0;
-    while i < order.len() {
-        let mut j = i;
-        while j + 1 < order.len() && values[order[j + 1]] == values[order[i]] {
-            j += 1;
-        }
-        let rank = (i + j) as f64 / 2.0 + 1.0;
-        for &k in &order[i..=j] {
-            out[k] = rank;
-        }
-        i = j + 1;
-    }
-    out
+    mid_ranks(values).0
 }
 
 /// Friedman rank sums of the columns of `rows` (one row per instance, one column per
@@ -59,22 +45,11 @@ pub(crate) fn friedman(rows: &[Vec<f64>], alpha: f64) -> TestOutcome {
     let n = rows.len() as f64;
     let k = rows.first().map_or(0, Vec::len);
     let kf = k as f64;
-    let ranked: Vec<Vec<f64>> = rows.iter().map(|r| ranks(r)).collect();
-    let sums = rank_sums(rows);
-    let mut ties = 0.0;
-    for row in rows {
-        let mut sorted = row.clone();
-        sorted.sort_by(f64::total_cmp);
-        let mut i = 0;
-        while i < sorted.len() {
-            let mut j = i;
-            while j + 1 < sorted.len() && sorted[j + 1] == sorted[i] {
-                j += 1;
-            }
-            let t = (j - i + 1) as f64;
-            ties += t * t * t - t;
-            i = j + 1;
-        }
+    let (ranked, ties): (Vec<Vec<f64>>, Vec<f64>) = rows.iter().map(|r| mid_ranks(r)).unzip();
+    let ties: f64 = ties.iter().sum();
+    let mut sums = vec![0.0; k];
+    for row in &ranked {
+        sums.iter_mut().zip(row).for_each(|(s, r)| *s += r);
     }
     let centre = n * (kf + 1.0) / 2.0;
     let spread: f64 = sums.iter().map(|r| (r - centre) * (r - centre)).sum();
