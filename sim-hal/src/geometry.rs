@@ -232,7 +232,8 @@ impl Rect {
                     return None;
                 }
             } else {
-                let (a, b) = ((-h - o) / d, (h - o) / d);
+                let inv = 1.0 / d;
+                let (a, b) = ((-h - o) * inv, (h - o) * inv);
                 let (lo, hi) = if a < b { (a, b) } else { (b, a) };
                 t_in = t_in.max(lo);
                 t_out = t_out.min(hi);

@@ -10,6 +10,9 @@ use pfsm_shared::robot::{BODY_RADIUS, GROUND_SENSOR_OFFSETS, PROXIMITY_SENSORS, 
 
 /// Centre-to-centre distance within which another robot can meet a proximity ray.
 const RAY_REACH: f32 = PROXIMITY_RING_RADIUS + PROXIMITY_RANGE + BODY_RADIUS;
+/// Distance beyond rounding (metres) by which both ends of a ray must clear a wall's inner face for
+/// the ray to be known to miss the wall.
+const FACE_MARGIN: f32 = 1e-6;
 /// Bodies within [`RAY_REACH`] kept on the stack for the rays (non-overlapping bodies that close
 /// number at most a dozen; more fall back to scanning the neighbourhood per ray).
 const MAX_RAY_BODIES: usize = 16;
@@ -65,7 +68,14 @@ impl World {
                 while rest != 0 {
                     let k = rest.trailing_zeros() as usize;
                     rest &= rest - 1;
-                    if let Some(t) = self.walls[k].rect.segment_enters(start, delta) {
+                    let wall = &self.walls[k];
+                    // A ray that starts and ends on the inner side of the wall's face misses it.
+                    if wall.plane_distance(start) > FACE_MARGIN
+                        && wall.plane_distance(start + delta) > FACE_MARGIN
+                    {
+                        continue;
+                    }
+                    if let Some(t) = wall.rect.segment_enters(start, delta) {
                         nearest = nearest.min(t);
                     }
                 }
