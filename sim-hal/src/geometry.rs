@@ -141,11 +141,12 @@ pub fn atan2(y: f32, x: f32) -> f32 {
         return 0.0;
     }
     let t = small / large;
-    let (t, base) = if t > TAN_PI_12 {
-        ((SQRT_3 * t - 1.0) / (SQRT_3 + t), FRAC_PI_6)
-    } else {
-        (t, 0.0)
-    };
+    // Both reductions computed and one selected: the choice is a coin flip for the branch
+    // predictor, and a wrong guess costs more than the division.
+    let reduced = (SQRT_3 * t - 1.0) / (SQRT_3 + t);
+    let far = t > TAN_PI_12;
+    let t = if far { reduced } else { t };
+    let base = if far { FRAC_PI_6 } else { 0.0 };
     let t2 = t * t;
     let series = 1.0
         - t2 * (1.0 / 3.0

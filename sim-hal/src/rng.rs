@@ -173,7 +173,7 @@ pub(crate) struct Losses {
     stream: Stream,
     p: f32,
     /// `ln p`, for the run lengths.
-    ln_p: f64,
+    ln_p: f32,
     /// Losses before the next survival.
     left: u64,
 }
@@ -183,7 +183,7 @@ impl Losses {
         let mut losses = Losses {
             stream,
             p,
-            ln_p: (p as f64).ln(),
+            ln_p: p.ln(),
             left: 0,
         };
         losses.left = losses.run();
@@ -197,8 +197,11 @@ impl Losses {
         } else if self.p >= 1.0 {
             u64::MAX
         } else {
-            // ⌊ln U / ln p⌋ for U uniform in (0, 1]; saturates for astronomically long runs.
-            (self.stream.open_unit().ln() / self.ln_p) as u64
+            // ⌊ln U / ln p⌋ for U uniform in (0, 1] on a 2⁻³² grid, in f32 (the C library's
+            // fastest logarithm): runs longer than ln 2⁻³² / ln p (136 at p = 0.85) are cut there,
+            // a chance of p¹³⁷ ≈ 2·10⁻¹⁰ per run.
+            let u = ((self.stream.next_u64() >> 32) + 1) as f32 * (1.0 / 4_294_967_296.0);
+            (u.ln() / self.ln_p) as u64
         }
     }
 
