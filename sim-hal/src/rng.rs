@@ -72,26 +72,29 @@ impl Stream {
         half * (2.0 * self.unit() - 1.0)
     }
 
-    /// Adds U(−half, half) to each value, two values per generator step (the same numbers as
-    /// calling [`Stream::symmetric`] for each in turn when no half-used output is pending).
+    /// N draws of U(−half, half), two per generator step (the same numbers as calling
+    /// [`Stream::symmetric`] N times), returned by value so that the caller adds them to its
+    /// readings in registers.
     #[inline]
-    pub(crate) fn add_symmetric(&mut self, values: &mut [f32], half: f32) {
+    pub(crate) fn symmetric_array<const N: usize>(&mut self, half: f32) -> [f32; N] {
         const UNIT: f32 = 1.0 / (1u32 << 24) as f32;
+        let mut out = [0.0; N];
         let mut start = 0;
-        if let (Some(b), Some(first)) = (self.spare, values.first_mut()) {
-            *first += half * (2.0 * (b as f32 * UNIT) - 1.0);
+        if let (Some(b), Some(first)) = (self.spare, out.first_mut()) {
+            *first = half * (2.0 * (b as f32 * UNIT) - 1.0);
             self.spare = None;
             start = 1;
         }
-        let mut pairs = values[start..].chunks_exact_mut(2);
+        let mut pairs = out[start..].chunks_exact_mut(2);
         for pair in &mut pairs {
             let x = self.next_u64();
-            pair[0] += half * (2.0 * ((x >> 40) as f32 * UNIT) - 1.0);
-            pair[1] += half * (2.0 * (((x >> 16) & 0xFF_FFFF) as f32 * UNIT) - 1.0);
+            pair[0] = half * (2.0 * ((x >> 40) as f32 * UNIT) - 1.0);
+            pair[1] = half * (2.0 * (((x >> 16) & 0xFF_FFFF) as f32 * UNIT) - 1.0);
         }
         if let [last] = pairs.into_remainder() {
-            *last += self.symmetric(half);
+            *last = self.symmetric(half);
         }
+        out
     }
 
     /// Uniform in (0, 1] with 53 bits.
@@ -236,27 +239,27 @@ mod tests {
 
     #[test]
     fn batched_noise_equals_one_at_a_time() {
-        for (offset, len) in [
-            (0, 8),
-            (1, 8),
-            (0, 3),
-            (1, 3),
-            (1, 1),
-            (0, 0),
-            (0, 19),
-            (1, 26),
-        ] {
+        fn check<const N: usize>(offset: usize) {
             let mut a = Stream::new(3, Purpose::Light);
             let mut b = a.clone();
             for _ in 0..offset {
                 a.unit();
                 b.unit();
             }
-            let mut x = vec![0.25f32; len];
-            let y: Vec<f32> = x.iter().map(|v| v + b.symmetric(0.05)).collect();
-            a.add_symmetric(&mut x, 0.05);
-            assert_eq!(x, y, "offset {offset}, len {len}");
+            let one_by_one: Vec<f32> = (0..N).map(|_| b.symmetric(0.05)).collect();
+            assert_eq!(
+                a.symmetric_array::<N>(0.05).to_vec(),
+                one_by_one,
+                "{offset}, {N}"
+            );
             assert_eq!(a.unit(), b.unit());
+        }
+        for offset in [0, 1] {
+            check::<0>(offset);
+            check::<1>(offset);
+            check::<3>(offset);
+            check::<8>(offset);
+            check::<19>(offset);
         }
     }
 

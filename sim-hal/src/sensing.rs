@@ -99,9 +99,12 @@ impl World {
         }
         let noise = self.mission.noise.proximity;
         if noise > 0.0 {
-            self.streams.proximity.add_symmetric(out, noise);
-            for reading in out.iter_mut() {
-                *reading = reading.clamp(0.0, 1.0);
+            let noise = self
+                .streams
+                .proximity
+                .symmetric_array::<PROXIMITY_SENSORS>(noise);
+            for (reading, noise) in out.iter_mut().zip(noise) {
+                *reading = (*reading + noise).clamp(0.0, 1.0);
             }
         }
     }
@@ -169,11 +172,15 @@ impl World {
             }
         }
         let noise = self.mission.noise.light;
-        if noise > 0.0 {
-            self.streams.light.add_symmetric(out, noise);
-        }
-        for reading in out.iter_mut() {
-            *reading = reading.clamp(0.0, 1.0);
+        let noise = if noise > 0.0 {
+            self.streams
+                .light
+                .symmetric_array::<PROXIMITY_SENSORS>(noise)
+        } else {
+            [0.0; PROXIMITY_SENSORS]
+        };
+        for (reading, noise) in out.iter_mut().zip(noise) {
+            *reading = (*reading + noise).clamp(0.0, 1.0);
         }
     }
 
