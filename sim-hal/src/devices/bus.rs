@@ -236,8 +236,28 @@ impl Bus {
     /// A write then a read in one transaction (the drivers' register read): the same as
     /// [`Bus::transaction`] with those two operations, without building them when no byte can be
     /// corrupted — the simulation's most frequent bus call.
+    ///
+    /// The range-and-bearing board's register reads on a fault-free bus (ten per message) take a
+    /// short path that can be inlined into the driver: nothing to draw, the board always answers.
     #[inline]
     pub fn write_read(
+        &mut self,
+        address: u8,
+        write: &[u8],
+        read: &mut [u8],
+    ) -> Result<(), BusError> {
+        if !self.faulty && address == rab::ADDRESS {
+            self.stats.transactions += 1;
+            self.rab.write(write);
+            self.rab.read(read);
+            return Ok(());
+        }
+        self.write_read_admitted(address, write, read)
+    }
+
+    /// [`Bus::write_read`] through [`Bus::admit`]: faults drawn, any address.
+    #[inline(never)]
+    fn write_read_admitted(
         &mut self,
         address: u8,
         write: &[u8],

@@ -111,6 +111,7 @@ pub struct RabBoard {
 impl RabBoard {
     /// A write: the first byte addresses a register, each further byte is written to it and the
     /// following registers.
+    #[inline]
     pub fn write(&mut self, bytes: &[u8]) {
         let Some((&reg, values)) = bytes.split_first() else {
             return;
