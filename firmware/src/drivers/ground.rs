@@ -74,6 +74,7 @@ pub struct RawReading {
 
 impl RawReading {
     /// Decodes the module's 21-byte block.
+    #[inline]
     pub fn from_bytes(block: &[u8; register::READINGS_LEN]) -> Self {
         let word = |offset: usize| u16::from_be_bytes([block[offset], block[offset + 1]]);
         let words = |offset: usize| -> [u16; GROUND_SENSORS] {

@@ -237,8 +237,9 @@ impl Bus {
     /// [`Bus::transaction`] with those two operations, without building them when no byte can be
     /// corrupted — the simulation's most frequent bus call.
     ///
-    /// The range-and-bearing board's register reads on a fault-free bus (ten per message) take a
-    /// short path that can be inlined into the driver: nothing to draw, the board always answers.
+    /// On a fault-free bus a board that is there takes a short path that can be inlined into the
+    /// driver (nothing to draw): the range-and-bearing board's register reads (ten per message) and
+    /// the ground module's block read.
     #[inline]
     pub fn write_read(
         &mut self,
@@ -246,11 +247,22 @@ impl Bus {
         write: &[u8],
         read: &mut [u8],
     ) -> Result<(), BusError> {
-        if !self.faulty && address == rab::ADDRESS {
-            self.stats.transactions += 1;
-            self.rab.write(write);
-            self.rab.read(read);
-            return Ok(());
+        if !self.faulty {
+            match (address, self.ground.as_mut()) {
+                (rab::ADDRESS, _) => {
+                    self.stats.transactions += 1;
+                    self.rab.write(write);
+                    self.rab.read(read);
+                    return Ok(());
+                }
+                (ground::ADDRESS, Some(g)) => {
+                    self.stats.transactions += 1;
+                    g.write(write);
+                    g.read(read);
+                    return Ok(());
+                }
+                _ => {}
+            }
         }
         self.write_read_admitted(address, write, read)
     }
@@ -276,9 +288,21 @@ impl Bus {
         Ok(())
     }
 
-    /// A write-only transaction; the same as [`Bus::transaction`] with that one operation.
+    /// A write-only transaction; the same as [`Bus::transaction`] with that one operation (the
+    /// range-and-bearing board's register writes on a fault-free bus take a short path).
     #[inline]
     pub fn write(&mut self, address: u8, write: &[u8]) -> Result<(), BusError> {
+        if !self.faulty && address == rab::ADDRESS {
+            self.stats.transactions += 1;
+            self.rab.write(write);
+            return Ok(());
+        }
+        self.write_admitted(address, write)
+    }
+
+    /// [`Bus::write`] through [`Bus::admit`]: faults drawn, any address.
+    #[inline(never)]
+    fn write_admitted(&mut self, address: u8, write: &[u8]) -> Result<(), BusError> {
         self.admit(address)?;
         if self.faulty && self.faults.corrupt_chance > 0.0 {
             self.write_corrupted(address, write);

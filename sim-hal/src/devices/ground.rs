@@ -61,6 +61,7 @@ impl GroundBoard {
     }
 
     /// A write: the first byte sets the register pointer; the module has no writable registers.
+    #[inline]
     pub fn write(&mut self, bytes: &[u8]) {
         if let Some(&p) = bytes.first() {
             self.pointer = p;
@@ -68,7 +69,13 @@ impl GroundBoard {
     }
 
     /// A read from the pointer on; bytes past the block read as 0.
+    #[inline]
     pub fn read(&mut self, out: &mut [u8]) {
+        // The driver's read: the whole block from the start (copied without a library call).
+        if let (0, Ok(block)) = (self.pointer, <&mut [u8; BLOCK_LEN]>::try_from(&mut *out)) {
+            *block = self.block;
+            return;
+        }
         let from = (self.pointer as usize).min(BLOCK_LEN);
         let n = out.len().min(BLOCK_LEN - from);
         out[..n].copy_from_slice(&self.block[from..from + n]);
