@@ -16,7 +16,7 @@
 //!   kept one). n = number of senders kept. The kept packets go into the buffer in ascending id order
 //!   and stay there for the step they were heard in and the next [`PACKET_LIFETIME`] steps.
 
-use heapless::Vec;
+use heapless::{Deque, Vec};
 use pfsm_shared::robot::{GROUND_SENSORS, PROXIMITY_SENSORS};
 use pfsm_shared::{Ground, Observation};
 
@@ -76,7 +76,9 @@ pub struct ReferenceModel {
     ground_next: usize,
     ground: f32,
     neighbours: u8,
-    buffer: Vec<Buffered, BUFFER_CAPACITY>,
+    /// Oldest first: packets are appended with the current time, so the expired ones are always
+    /// at the front.
+    buffer: Deque<Buffered, BUFFER_CAPACITY>,
     /// Steps seen so far (the buffer's clock).
     time: u32,
 }
@@ -99,7 +101,7 @@ impl ReferenceModel {
             ground_next: 0,
             ground: 0.5,
             neighbours: 0,
-            buffer: Vec::new(),
+            buffer: Deque::new(),
             time: 0,
         }
     }
@@ -166,8 +168,13 @@ impl ReferenceModel {
 
     fn update_packets(&mut self, packets: Option<&[Packet]>) {
         let now = self.time;
-        self.buffer
-            .retain(|b| now.wrapping_sub(b.heard_at) <= PACKET_LIFETIME);
+        while self
+            .buffer
+            .front()
+            .is_some_and(|b| now.wrapping_sub(b.heard_at) > PACKET_LIFETIME)
+        {
+            self.buffer.pop_front();
+        }
         let Some(packets) = packets else {
             return;
         };
@@ -187,7 +194,7 @@ impl ReferenceModel {
         kept.sort_unstable_by_key(|p| p.sender);
         self.neighbours = kept.len() as u8;
         for p in &kept {
-            let _ = self.buffer.push(Buffered {
+            let _ = self.buffer.push_back(Buffered {
                 heard_at: now,
                 range_cm: p.range_cm,
                 direction: Vector2::from_polar(1.0, p.bearing),
