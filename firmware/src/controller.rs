@@ -188,6 +188,9 @@ impl Controller {
     }
 
     /// Updates device `index`'s fault state from this step's result and logs any change.
+    ///
+    /// Inline, as nothing changes on almost every step; the change itself is [`Controller::change`].
+    #[inline]
     fn note<E: FrameEncoder, const BYTES: usize>(
         &mut self,
         index: usize,
@@ -196,14 +199,30 @@ impl Controller {
         logger: &mut Logger<'_, E, BYTES>,
         log_error: &mut Option<LogError<E::Error>>,
     ) {
-        let kind = match (self.faults[index], result) {
-            (None, None) => return,
-            (Some(_), None) => {
+        // Still answering, or still failing the same way: nothing to log.
+        if self.faults[index] == result {
+            return;
+        }
+        self.change(index, result, step, logger, log_error);
+    }
+
+    /// Device `index` started failing, fails differently, or recovered (`result` differs from its
+    /// fault state): logs the fault record.
+    #[cold]
+    fn change<E: FrameEncoder, const BYTES: usize>(
+        &mut self,
+        index: usize,
+        result: Option<FaultKind>,
+        step: u32,
+        logger: &mut Logger<'_, E, BYTES>,
+        log_error: &mut Option<LogError<E::Error>>,
+    ) {
+        let kind = match result {
+            None => {
                 info!("device {} recovered at step {}", index as u8, step);
                 FaultKind::Recovered
             }
-            (Some(old), Some(new)) if old == new => return,
-            (_, Some(new)) => {
+            Some(new) => {
                 warn!("device {} failed at step {}", index as u8, step);
                 new
             }

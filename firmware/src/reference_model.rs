@@ -54,6 +54,27 @@ struct Buffered {
     direction: Vector2,
 }
 
+/// How many of one ground reading's three values count black and how many white.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+struct Votes {
+    black: u32,
+    white: u32,
+}
+
+impl Votes {
+    fn of(reading: &[f32; GROUND_SENSORS]) -> Votes {
+        let mut votes = Votes::default();
+        for &v in reading {
+            if v < BLACK_THRESHOLD {
+                votes.black += 1;
+            } else if v > WHITE_THRESHOLD {
+                votes.white += 1;
+            }
+        }
+        votes
+    }
+}
+
 /// The sensor values of one step; `None` for a device that failed this step (the model then keeps
 /// what it last saw from that device).
 #[derive(Clone, Copy, Debug, Default)]
@@ -71,7 +92,9 @@ pub struct ReferenceModel {
     directions: [Vector2; PROXIMITY_SENSORS],
     proximity: Vector2,
     light: Vector2,
-    ground_history: [[f32; GROUND_SENSORS]; GROUND_HISTORY],
+    /// The votes of the last [`GROUND_HISTORY`] ground readings (a ring; each reading is
+    /// classified once, when it arrives).
+    ground_history: [Votes; GROUND_HISTORY],
     ground_len: usize,
     ground_next: usize,
     ground: f32,
@@ -96,7 +119,7 @@ impl ReferenceModel {
             directions,
             proximity: Vector2::ZERO,
             light: Vector2::ZERO,
-            ground_history: [[0.0; GROUND_SENSORS]; GROUND_HISTORY],
+            ground_history: [Votes::default(); GROUND_HISTORY],
             ground_len: 0,
             ground_next: 0,
             ground: 0.5,
@@ -144,18 +167,13 @@ impl ReferenceModel {
     }
 
     fn update_ground(&mut self, reading: [f32; GROUND_SENSORS]) {
-        self.ground_history[self.ground_next] = reading;
+        self.ground_history[self.ground_next] = Votes::of(&reading);
         self.ground_next = (self.ground_next + 1) % GROUND_HISTORY;
         self.ground_len = (self.ground_len + 1).min(GROUND_HISTORY);
         let (mut black, mut white) = (0u32, 0u32);
-        for reading in &self.ground_history[..self.ground_len] {
-            for &v in reading {
-                if v < BLACK_THRESHOLD {
-                    black += 1;
-                } else if v > WHITE_THRESHOLD {
-                    white += 1;
-                }
-            }
+        for votes in &self.ground_history[..self.ground_len] {
+            black += votes.black;
+            white += votes.white;
         }
         self.ground = if black > 10 {
             0.0

@@ -38,7 +38,7 @@ pub struct Message {
 impl Message {
     /// The registers for a packet heard from a robot broadcasting `data`.
     pub fn from_packet(data: u16, packet: &Packet) -> Message {
-        let angle = packet.bearing.rem_euclid(TAU);
+        let angle = within_one_turn(packet.bearing);
         let bearing = (angle / BEARING_UNIT + 0.5) as u16;
         let range_cm = packet.range_cm.max(0.0);
         let range = (range_cm * RANGE_UNITS_PER_CM + 0.5).min(u16::MAX as f32) as u16;
@@ -59,6 +59,21 @@ impl Message {
         let [rm, rl] = self.range.to_be_bytes();
         let [pm, pl] = self.peak.to_be_bytes();
         [1, dm, dl, bm, bl, rm, rl, pm, pl, self.sensor]
+    }
+}
+
+/// `angle.rem_euclid(TAU)`, without the library remainder for the bearings the world hands over
+/// (less than a turn from 0), whose remainder is the angle itself.
+#[inline]
+fn within_one_turn(angle: f32) -> f32 {
+    if angle.abs() < TAU {
+        if angle < 0.0 {
+            angle + TAU
+        } else {
+            angle
+        }
+    } else {
+        angle.rem_euclid(TAU)
     }
 }
 
@@ -149,6 +164,48 @@ impl RabBoard {
                     .unwrap_or(0)
             };
             self.pointer = self.pointer.wrapping_add(1);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn within_one_turn_is_rem_euclid() {
+        let mut special = vec![
+            0.0,
+            -0.0,
+            TAU,
+            -TAU,
+            core::f32::consts::PI,
+            -core::f32::consts::PI,
+            f32::MIN_POSITIVE,
+            -f32::MIN_POSITIVE,
+            1e-45,
+            -1e-45,
+            100.0,
+            -100.0,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+        ];
+        special.push(TAU.next_down());
+        special.push(-TAU.next_down());
+        special.push(TAU.next_up());
+        special.push(-TAU.next_up());
+        // Floats of either sign up to 2τ in magnitude, at a stride through their bit patterns.
+        for bits in (0..(2.0 * TAU).to_bits()).step_by(997) {
+            special.push(f32::from_bits(bits));
+            special.push(-f32::from_bits(bits));
+        }
+        for a in special {
+            assert_eq!(
+                within_one_turn(a).to_bits(),
+                a.rem_euclid(TAU).to_bits(),
+                "{a:e}"
+            );
         }
     }
 }
