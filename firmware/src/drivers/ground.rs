@@ -115,6 +115,7 @@ impl Default for Calibration {
 
 impl Calibration {
     /// The three deltas normalised to [0, 1] (0 black, 1 white).
+    #[inline]
     pub fn normalise(&self, delta: [u16; GROUND_SENSORS]) -> [f32; GROUND_SENSORS] {
         core::array::from_fn(|i| normalise(delta[i] as f32, self.min[i] as f32, self.max[i] as f32))
     }
