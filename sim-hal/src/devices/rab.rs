@@ -9,7 +9,8 @@
 //! to the next register; unknown registers read 0 and ignore writes.
 
 use core::f32::consts::TAU;
-use std::collections::VecDeque;
+
+use heapless::Deque;
 
 use crate::sensors::Packet;
 
@@ -80,16 +81,14 @@ fn within_one_turn(angle: f32) -> f32 {
 /// The board's receive queue, oldest first, bounded by [`INBOX_CAPACITY`].
 #[derive(Clone, Debug, Default)]
 pub struct Inbox {
-    queue: VecDeque<Message>,
+    queue: Deque<Message, INBOX_CAPACITY>,
     /// Messages lost to a full queue.
     pub overrun: u64,
 }
 
 impl Inbox {
     pub fn push(&mut self, message: Message) {
-        if self.queue.len() < INBOX_CAPACITY {
-            self.queue.push_back(message);
-        } else {
+        if self.queue.push_back(message).is_err() {
             self.overrun += 1;
         }
     }
