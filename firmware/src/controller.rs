@@ -18,8 +18,7 @@ use pfsm_shared::Machine;
 use crate::behaviour::WheelSpeeds;
 use crate::executor::Executor;
 use crate::hal::{
-    DeviceError, GroundSensor, InfraredReading, Packet, ProximityArray, RabReceiver, Wheels,
-    MAX_PACKETS,
+    DeviceError, GroundSensor, Packet, ProximityArray, RabReceiver, Wheels, MAX_PACKETS,
 };
 use crate::logger::{Entry, FrameEncoder, LogError, Logger};
 use crate::random::RobotRng;
@@ -150,9 +149,8 @@ impl Controller {
             self.note(device, result, step, logger, &mut log_error);
         }
 
-        let infrared: Option<InfraredReading> = infrared.ok();
         self.model.update(Readings {
-            infrared: infrared.as_ref(),
+            infrared: infrared.as_ref().ok(),
             ground: ground.ok(),
             packets: received.is_ok().then_some(self.packets.as_slice()),
         });
