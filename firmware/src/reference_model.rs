@@ -16,7 +16,7 @@
 //!   kept one). n = number of senders kept. The kept packets go into the buffer in ascending id order
 //!   and stay there for the step they were heard in and the next [`PACKET_LIFETIME`] steps.
 
-use heapless::Vec;
+use heapless::{Deque, Vec};
 use pfsm_shared::robot::{GROUND_SENSORS, PROXIMITY_SENSORS};
 use pfsm_shared::{Ground, Observation};
 
@@ -54,6 +54,27 @@ struct Buffered {
     direction: Vector2,
 }
 
+/// How many of one ground reading's three values count black and how many white.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+struct Votes {
+    black: u32,
+    white: u32,
+}
+
+impl Votes {
+    fn of(reading: &[f32; GROUND_SENSORS]) -> Votes {
+        let mut votes = Votes::default();
+        for &v in reading {
+            if v < BLACK_THRESHOLD {
+                votes.black += 1;
+            } else if v > WHITE_THRESHOLD {
+                votes.white += 1;
+            }
+        }
+        votes
+    }
+}
+
 /// The sensor values of one step; `None` for a device that failed this step (the model then keeps
 /// what it last saw from that device).
 #[derive(Clone, Copy, Debug, Default)]
@@ -71,12 +92,16 @@ pub struct ReferenceModel {
     directions: [Vector2; PROXIMITY_SENSORS],
     proximity: Vector2,
     light: Vector2,
-    ground_history: [[f32; GROUND_SENSORS]; GROUND_HISTORY],
+    /// The votes of the last [`GROUND_HISTORY`] ground readings (a ring; each reading is
+    /// classified once, when it arrives).
+    ground_history: [Votes; GROUND_HISTORY],
     ground_len: usize,
     ground_next: usize,
     ground: f32,
     neighbours: u8,
-    buffer: Vec<Buffered, BUFFER_CAPACITY>,
+    /// Oldest first: packets are appended with the current time, so the expired ones are always
+    /// at the front.
+    buffer: Deque<Buffered, BUFFER_CAPACITY>,
     /// Steps seen so far (the buffer's clock).
     time: u32,
 }
@@ -94,12 +119,12 @@ impl ReferenceModel {
             directions,
             proximity: Vector2::ZERO,
             light: Vector2::ZERO,
-            ground_history: [[0.0; GROUND_SENSORS]; GROUND_HISTORY],
+            ground_history: [Votes::default(); GROUND_HISTORY],
             ground_len: 0,
             ground_next: 0,
             ground: 0.5,
             neighbours: 0,
-            buffer: Vec::new(),
+            buffer: Deque::new(),
             time: 0,
         }
     }
@@ -142,18 +167,13 @@ impl ReferenceModel {
     }
 
     fn update_ground(&mut self, reading: [f32; GROUND_SENSORS]) {
-        self.ground_history[self.ground_next] = reading;
+        self.ground_history[self.ground_next] = Votes::of(&reading);
         self.ground_next = (self.ground_next + 1) % GROUND_HISTORY;
         self.ground_len = (self.ground_len + 1).min(GROUND_HISTORY);
         let (mut black, mut white) = (0u32, 0u32);
-        for reading in &self.ground_history[..self.ground_len] {
-            for &v in reading {
-                if v < BLACK_THRESHOLD {
-                    black += 1;
-                } else if v > WHITE_THRESHOLD {
-                    white += 1;
-                }
-            }
+        for votes in &self.ground_history[..self.ground_len] {
+            black += votes.black;
+            white += votes.white;
         }
         self.ground = if black > 10 {
             0.0
@@ -166,8 +186,13 @@ impl ReferenceModel {
 
     fn update_packets(&mut self, packets: Option<&[Packet]>) {
         let now = self.time;
-        self.buffer
-            .retain(|b| now.wrapping_sub(b.heard_at) <= PACKET_LIFETIME);
+        while self
+            .buffer
+            .front()
+            .is_some_and(|b| now.wrapping_sub(b.heard_at) > PACKET_LIFETIME)
+        {
+            self.buffer.pop_front();
+        }
         let Some(packets) = packets else {
             return;
         };
@@ -187,7 +212,7 @@ impl ReferenceModel {
         kept.sort_unstable_by_key(|p| p.sender);
         self.neighbours = kept.len() as u8;
         for p in &kept {
-            let _ = self.buffer.push(Buffered {
+            let _ = self.buffer.push_back(Buffered {
                 heard_at: now,
                 range_cm: p.range_cm,
                 direction: Vector2::from_polar(1.0, p.bearing),

@@ -9,7 +9,8 @@
 //! to the next register; unknown registers read 0 and ignore writes.
 
 use core::f32::consts::TAU;
-use std::collections::VecDeque;
+
+use heapless::Deque;
 
 use crate::sensors::Packet;
 
@@ -38,7 +39,7 @@ pub struct Message {
 impl Message {
     /// The registers for a packet heard from a robot broadcasting `data`.
     pub fn from_packet(data: u16, packet: &Packet) -> Message {
-        let angle = packet.bearing.rem_euclid(TAU);
+        let angle = within_one_turn(packet.bearing);
         let bearing = (angle / BEARING_UNIT + 0.5) as u16;
         let range_cm = packet.range_cm.max(0.0);
         let range = (range_cm * RANGE_UNITS_PER_CM + 0.5).min(u16::MAX as f32) as u16;
@@ -62,19 +63,32 @@ impl Message {
     }
 }
 
+/// `angle.rem_euclid(TAU)`, without the library remainder for the bearings the world hands over
+/// (less than a turn from 0), whose remainder is the angle itself.
+#[inline]
+fn within_one_turn(angle: f32) -> f32 {
+    if angle.abs() < TAU {
+        if angle < 0.0 {
+            angle + TAU
+        } else {
+            angle
+        }
+    } else {
+        angle.rem_euclid(TAU)
+    }
+}
+
 /// The board's receive queue, oldest first, bounded by [`INBOX_CAPACITY`].
 #[derive(Clone, Debug, Default)]
 pub struct Inbox {
-    queue: VecDeque<Message>,
+    queue: Deque<Message, INBOX_CAPACITY>,
     /// Messages lost to a full queue.
     pub overrun: u64,
 }
 
 impl Inbox {
     pub fn push(&mut self, message: Message) {
-        if self.queue.len() < INBOX_CAPACITY {
-            self.queue.push_back(message);
-        } else {
+        if self.queue.push_back(message).is_err() {
             self.overrun += 1;
         }
     }
@@ -111,6 +125,7 @@ pub struct RabBoard {
 impl RabBoard {
     /// A write: the first byte addresses a register, each further byte is written to it and the
     /// following registers.
+    #[inline]
     pub fn write(&mut self, bytes: &[u8]) {
         let Some((&reg, values)) = bytes.split_first() else {
             return;
@@ -148,6 +163,48 @@ impl RabBoard {
                     .unwrap_or(0)
             };
             self.pointer = self.pointer.wrapping_add(1);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn within_one_turn_is_rem_euclid() {
+        let mut special = vec![
+            0.0,
+            -0.0,
+            TAU,
+            -TAU,
+            core::f32::consts::PI,
+            -core::f32::consts::PI,
+            f32::MIN_POSITIVE,
+            -f32::MIN_POSITIVE,
+            1e-45,
+            -1e-45,
+            100.0,
+            -100.0,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+        ];
+        special.push(TAU.next_down());
+        special.push(-TAU.next_down());
+        special.push(TAU.next_up());
+        special.push(-TAU.next_up());
+        // Floats of either sign up to 2τ in magnitude, at a stride through their bit patterns.
+        for bits in (0..(2.0 * TAU).to_bits()).step_by(997) {
+            special.push(f32::from_bits(bits));
+            special.push(-f32::from_bits(bits));
+        }
+        for a in special {
+            assert_eq!(
+                within_one_turn(a).to_bits(),
+                a.rem_euclid(TAU).to_bits(),
+                "{a:e}"
+            );
         }
     }
 }
