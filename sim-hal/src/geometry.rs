@@ -126,43 +126,37 @@ pub fn sin_cos(x: f32) -> (f32, f32) {
 }
 
 /// The angle of `(x, y)` in (−π, π], as `f32::atan2` but within 3·10⁻⁷ rad and without a call into
-/// the C library: the sensors take one per robot and message each step. `(0, 0)` gives 0.
+/// the C library or a data-dependent branch: the sensors take one per robot and message each step,
+/// and which octant a bearing falls in is a coin flip for the branch predictor. `(0, 0)` gives 0.
 ///
-/// The ratio of the smaller to the larger coordinate is brought below tan(π/12) with
-/// atan t = π/6 + atan((√3·t − 1)/(√3 + t)); there the Taylor series to t¹¹ is exact to 3·10⁻⁹.
+/// atan t = t·P(t²) on [0, 1], P the degree-9 Chebyshev fit of atan(√s)/√s on [0, 1] (error
+/// 1.5·10⁻⁹, computed for this function); the octant is restored by selects.
 #[inline]
 pub fn atan2(y: f32, x: f32) -> f32 {
-    use core::f32::consts::{FRAC_PI_2, FRAC_PI_6, PI};
-    const SQRT_3: f32 = 1.732_050_8;
-    const TAN_PI_12: f32 = 0.267_949_2;
+    use core::f32::consts::{FRAC_PI_2, PI};
+    const P: [f32; 10] = [
+        -0.001_701_170_06,
+        0.010_487_649_3,
+        -0.030_351_864_8,
+        0.057_089_555_9,
+        -0.083_497_249_7,
+        0.109_323_415,
+        -0.142_600_161,
+        0.199_980_753,
+        -0.333_332_763,
+        0.999_999_997,
+    ];
     let (ax, ay) = (x.abs(), y.abs());
-    let (small, large) = if ay > ax { (ax, ay) } else { (ay, ax) };
+    let (small, large) = (ax.min(ay), ax.max(ay));
     if large == 0.0 {
         return 0.0;
     }
     let t = small / large;
-    // Both reductions computed and one selected: the choice is a coin flip for the branch
-    // predictor, and a wrong guess costs more than the division.
-    let reduced = (SQRT_3 * t - 1.0) / (SQRT_3 + t);
-    let far = t > TAN_PI_12;
-    let t = if far { reduced } else { t };
-    let base = if far { FRAC_PI_6 } else { 0.0 };
-    let t2 = t * t;
-    let series = 1.0
-        - t2 * (1.0 / 3.0
-            - t2 * (1.0 / 5.0 - t2 * (1.0 / 7.0 - t2 * (1.0 / 9.0 - t2 * (1.0 / 11.0)))));
-    let mut angle = base + t * series;
-    if ay > ax {
-        angle = FRAC_PI_2 - angle;
-    }
-    if x < 0.0 {
-        angle = PI - angle;
-    }
-    if y < 0.0 {
-        -angle
-    } else {
-        angle
-    }
+    let s = t * t;
+    let mut angle = t * P.iter().fold(0.0, |acc, &c| acc * s + c);
+    angle = if ay > ax { FRAC_PI_2 - angle } else { angle };
+    angle = if x < 0.0 { PI - angle } else { angle };
+    angle * if y < 0.0 { -1.0 } else { 1.0 }
 }
 
 /// Fraction `t ∈ [0, 1]` of the segment `start → start + delta` where it enters the disc, if it does.

@@ -31,29 +31,25 @@ pub(crate) struct Neighbourhood {
     fill: Vec<u32>,
 }
 
+/// Bodies [`Neighbourhood::gather_within`] returns (non-overlapping bodies within the proximity
+/// rays' reach number at most a dozen; callers scan the neighbours when more are within theirs).
+pub(crate) const NEAR_BODIES: usize = 16;
+
 /// Margin kept by [`Neighbourhood::close_pairs_since`] over its worst case, far above rounding.
 const DRIFT_SLACK: f32 = 1e-4;
 
-/// Relative slack of the line-distance pre-test in [`segment_meets_disc`]: far above the f32
-/// rounding of either test, so the pre-test never rejects a disc the exact test accepts.
-const LINE_TEST_SLACK: f32 = 1e-3;
-
-/// Whether the segment 0 → `ab` passes through the disc (neither end inside it).
+/// Whether a body centred at `centre` stands on the segment 0 → `ab` between two robots: its
+/// centre projects inside the segment, closer to the line than a body radius.
+///
+/// Bodies never overlap, so a body whose projection falls outside the segment is farther than a
+/// radius from both ends, and the distance to the line decides; it is computed without branches
+/// or division (cross² < r²·|ab|²), as the receiver tests every neighbour.
 #[inline]
-fn segment_meets_disc(ab: Vec2, centre: Vec2, radius: f32) -> bool {
+fn blocks(ab: Vec2, centre: Vec2, radius: f32) -> bool {
     let len2 = ab.length_squared();
-    // A disc farther than `radius` from the whole line misses the segment: rejected with a cross
-    // product instead of the projection's division.
+    let along = centre.dot(ab);
     let cross = ab.cross(centre);
-    if cross * cross > radius * radius * len2 * (1.0 + LINE_TEST_SLACK) {
-        return false;
-    }
-    let t = if len2 > 0.0 {
-        (centre.dot(ab) / len2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (ab * t - centre).length_squared() < radius * radius
+    (along > 0.0) & (along < len2) & (cross * cross < radius * radius * len2)
 }
 
 impl Neighbourhood {
@@ -152,6 +148,27 @@ impl Neighbourhood {
         &self.entries[self.start[robot] as usize..self.start[robot + 1] as usize]
     }
 
+    /// The offsets of `robot`'s neighbours closer than `reach`, in `out`'s first slots; returns
+    /// how many there are, which is more than [`NEAR_BODIES`] when they did not all fit.
+    ///
+    /// Written without a branch per neighbour (each is written to the next free slot, which only
+    /// one within reach keeps; the last slot takes any excess): whether a neighbour is within a
+    /// sensor's short reach is a coin flip for the branch predictor.
+    #[inline]
+    pub(crate) fn gather_within(
+        &self,
+        robot: usize,
+        reach: f32,
+        out: &mut [Vec2; NEAR_BODIES + 1],
+    ) -> usize {
+        let mut count = 0;
+        for n in self.of(robot) {
+            out[count.min(NEAR_BODIES)] = n.rel;
+            count += (n.distance < reach) as usize;
+        }
+        count
+    }
+
     /// Whether no third body stands on the line between `robot` and its neighbour `n`
     /// (range-and-bearing line of sight), for `n` closer than the neighbourhood's reach minus a
     /// body radius.
@@ -165,10 +182,11 @@ impl Neighbourhood {
         } else {
             (n.other as usize, -n.rel)
         };
-        !self
-            .of(from)
-            .iter()
-            .any(|o| o.distance < n.distance && segment_meets_disc(rel, o.rel, BODY_RADIUS))
+        // Every neighbour tested, none skipped early: which ones are nearer than `n` is a coin
+        // flip for the branch predictor.
+        !self.of(from).iter().fold(false, |blocked, o| {
+            blocked | ((o.distance < n.distance) & blocks(rel, o.rel, BODY_RADIUS))
+        })
     }
 }
 

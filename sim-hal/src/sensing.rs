@@ -2,6 +2,7 @@
 
 use crate::geometry::{atan2, normalize_angle, segment_enters_disc, Vec2};
 use crate::model::{BODY_HEIGHT, PROXIMITY_RANGE, PROXIMITY_RING_RADIUS};
+use crate::neighbourhood::NEAR_BODIES;
 use crate::sensors::{
     light_angle_factor, light_response, proximity_response, Packet, SensorReadings,
 };
@@ -13,9 +14,6 @@ const RAY_REACH: f32 = PROXIMITY_RING_RADIUS + PROXIMITY_RANGE + BODY_RADIUS;
 /// Distance beyond rounding (metres) by which both ends of a ray must clear a wall's inner face for
 /// the ray to be known to miss the wall.
 const FACE_MARGIN: f32 = 1e-6;
-/// Bodies within [`RAY_REACH`] kept on the stack for the rays (non-overlapping bodies that close
-/// number at most a dozen; more fall back to scanning the neighbourhood per ray).
-const MAX_RAY_BODIES: usize = 16;
 
 /// The bit set of walls `0..count` (at most [`crate::mission::MAX_WALLS`]).
 fn every_wall(count: usize) -> u64 {
@@ -47,17 +45,9 @@ impl World {
         }
         // Robots a ray can reach, relative to this one (at most all neighbours; found once, not
         // per ray).
-        let mut bodies = [Vec2::default(); MAX_RAY_BODIES];
-        let mut count = 0;
-        let mut overflow = false;
-        for n in near.iter().filter(|n| n.distance < RAY_REACH) {
-            if count < MAX_RAY_BODIES {
-                bodies[count] = n.rel;
-                count += 1;
-            } else {
-                overflow = true;
-            }
-        }
+        let mut bodies = [Vec2::default(); NEAR_BODIES + 1];
+        let count = self.near.gather_within(robot, RAY_REACH, &mut bodies);
+        let overflow = count > NEAR_BODIES;
         if walls != 0 || count > 0 {
             for (k, reading) in out.iter_mut().enumerate() {
                 let dir = self.ray_dirs[k].rotate(f.x, f.y);
@@ -120,11 +110,20 @@ impl World {
             horizontal
         };
         let reach = body_reach + BODY_RADIUS;
-        let occluded = self.near.of(robot).iter().any(|n| {
-            n.distance < reach
-                && segment_enters_disc(Vec2::default(), to_light, n.rel, BODY_RADIUS)
-                    .is_some_and(|t| t * height <= BODY_HEIGHT)
-        });
+        let hides = |rel: Vec2| {
+            segment_enters_disc(Vec2::default(), to_light, rel, BODY_RADIUS)
+                .is_some_and(|t| t * height <= BODY_HEIGHT)
+        };
+        let mut bodies = [Vec2::default(); NEAR_BODIES + 1];
+        let count = self.near.gather_within(robot, reach, &mut bodies);
+        let occluded = if count > NEAR_BODIES {
+            self.near
+                .of(robot)
+                .iter()
+                .any(|n| n.distance < reach && hides(n.rel))
+        } else {
+            bodies[..count].iter().any(|&rel| hides(rel))
+        };
         if occluded {
             return true;
         }
