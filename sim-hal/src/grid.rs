@@ -100,27 +100,29 @@ impl Grid {
         let n = pos.len();
         let r2 = reach * reach;
         if n <= ALL_PAIRS_UP_TO {
-            // Room for every pair and one slot that a pair not kept may take; the buffer keeps
-            // its length between calls, so it is not cleared each time.
-            let slots = n * n.saturating_sub(1) / 2 + 1;
-            if self.found.len() < slots {
-                self.found.resize(slots, ClosePair::default());
+            // The buffer keeps its length between calls, so it is not cleared each time.
+            let all = n * n.saturating_sub(1) / 2;
+            if self.found.len() < all {
+                self.found.resize(all, ClosePair::default());
             }
-            // Every robot against every robot, the pair kept when j > i and close: the loops run
-            // the same length every time and nothing depends on a comparison but the count, so
-            // the branch predictor never misses (testing each pair twice is cheaper than that).
             let mut len = 0;
             for (i, &p) in pos.iter().enumerate() {
-                for (j, &q) in pos.iter().enumerate() {
-                    let rel = q - p;
-                    let d2 = rel.length_squared();
+                // The later robots that are close, as a bit set: no branch per pair.
+                let mut close = 0u64;
+                for (k, &q) in pos[i + 1..].iter().enumerate() {
+                    close |= (((q - p).length_squared() < r2) as u64) << k;
+                }
+                while close != 0 {
+                    let j = i + 1 + close.trailing_zeros() as usize;
+                    close &= close - 1;
+                    let rel = pos[j] - p;
                     self.found[len] = ClosePair {
                         i: i as u32,
                         j: j as u32,
                         rel,
-                        d2,
+                        d2: rel.length_squared(),
                     };
-                    len += ((j > i) & (d2 < r2)) as usize;
+                    len += 1;
                 }
             }
             return &self.found[..len];
