@@ -31,7 +31,9 @@ impl World {
     fn sense_proximity(&mut self, robot: usize, out: &mut [f32; PROXIMITY_SENSORS]) {
         let p = self.pos[robot];
         let f = self.facing[robot];
-        *out = [0.0; PROXIMITY_SENSORS];
+        // Computed in a local array and stored once: a vector load of readings just stored one
+        // by one would wait for the stores.
+        let mut readings = [0.0; PROXIMITY_SENSORS];
         let reach = PROXIMITY_RING_RADIUS + PROXIMITY_RANGE;
         let near = self.near.of(robot);
         // Walls a ray can reach, as a bit set (missions have at most 64 walls).
@@ -49,7 +51,7 @@ impl World {
         let count = self.near.gather_within(robot, RAY_REACH, &mut bodies);
         let overflow = count > NEAR_BODIES;
         if walls != 0 || count > 0 {
-            for (k, reading) in out.iter_mut().enumerate() {
+            for (k, reading) in readings.iter_mut().enumerate() {
                 let dir = self.ray_dirs[k].rotate(f.x, f.y);
                 let start = p + dir * PROXIMITY_RING_RADIUS;
                 let delta = dir * PROXIMITY_RANGE;
@@ -93,10 +95,11 @@ impl World {
                 .streams
                 .proximity
                 .symmetric_array::<PROXIMITY_SENSORS>(noise);
-            for (reading, noise) in out.iter_mut().zip(noise) {
+            for (reading, noise) in readings.iter_mut().zip(noise) {
                 *reading = (*reading + noise).clamp(0.0, 1.0);
             }
         }
+        *out = readings;
     }
 
     /// Whether a body or a wall is between the robot's base and the light (ARGoS' occlusion ray
@@ -151,7 +154,7 @@ impl World {
     }
 
     fn sense_light(&mut self, robot: usize, out: &mut [f32; PROXIMITY_SENSORS]) {
-        *out = [0.0; PROXIMITY_SENSORS];
+        let mut readings = [0.0; PROXIMITY_SENSORS];
         if let Some(light) = self.mission.light {
             let p = self.pos[robot];
             let to_light = light.position - p;
@@ -161,7 +164,7 @@ impl World {
                 if base > 0.0 {
                     let bearing =
                         normalize_angle(atan2(to_light.y, to_light.x) - self.heading[robot]);
-                    for (reading, sensor) in out.iter_mut().zip(self.light_angles) {
+                    for (reading, sensor) in readings.iter_mut().zip(self.light_angles) {
                         // Both in (−π, π]: the angular distance without wrapping loops.
                         let apart = (bearing - sensor).abs();
                         let angular_distance = apart.min(core::f32::consts::TAU - apart);
@@ -178,8 +181,8 @@ impl World {
         } else {
             [0.0; PROXIMITY_SENSORS]
         };
-        for (reading, noise) in out.iter_mut().zip(noise) {
-            *reading = (*reading + noise).clamp(0.0, 1.0);
+        for ((out, reading), noise) in out.iter_mut().zip(readings).zip(noise) {
+            *out = (reading + noise).clamp(0.0, 1.0);
         }
     }
 
