@@ -261,43 +261,101 @@ fn step_from(context: u8, fired: u8, neighbours: u8) -> Step {
     }
 }
 
-/// Bits of the code one table lookup decodes plain steps from.
+/// Bits of the code one table lookup decodes steps from.
 const LOOKUP_BITS: u32 = 12;
-/// Slots one plain run is stored into: at least the most plain steps one lookup yields (each
-/// takes at least one bit).
+/// Slots one run is stored into: at least the most steps one lookup yields (each takes at least
+/// one bit).
 const RUN_SLOTS: usize = 16;
 const _: () = assert!(LOOKUP_BITS as usize <= RUN_SLOTS);
 
-/// What the top [`LOOKUP_BITS`] bits of the code give when they start with plain steps (no state
-/// bits, no event, a neighbour count of 0–3: codes `0`, `10`, `110`, `1110`), packed in a `u32`
-/// so the table stays 16 KiB: bits 0–23 the neighbour counts, two bits per step, first step
-/// lowest; bits 24–27 how many whole plain steps the bits start with (0 when they start with
-/// `1111`: an event or a count above 3 follows); bits 28–31 the bits those steps take.
-static PLAIN_RUNS: [u32; 1 << LOOKUP_BITS] = plain_runs();
+/// What the top [`LOOKUP_BITS`] bits of the code give when they start with whole steps of the
+/// common shapes: neighbour counts of 0–3 (codes `0`, `10`, `110`, `1110`), the first step possibly
+/// changing the ground class (`11111 0 gg`, gg ≠ 3) and the last possibly firing (`11111 1 kk`).
+/// Events are rare but frequent enough (one every dozen steps) that leaving the table loop for
+/// each of them would cost more than decoding them here. Bits 0–23: the neighbour counts, two bits
+/// per step, first step lowest; 24–27: how many steps (0: the bits start otherwise, the step is
+/// decoded by the grammar); 28–31: the bits those steps take; 32–39: the last step's `fired`
+/// value ([`NOT_FIRED`] or the transition); bit 40: the first step changes the ground class to
+/// bits 41–42.
+static STEP_RUNS: [u64; 1 << LOOKUP_BITS] = step_runs();
 
-const fn plain_runs() -> [u32; 1 << LOOKUP_BITS] {
-    let mut table = [0u32; 1 << LOOKUP_BITS];
+/// One [`STEP_RUNS`] entry.
+#[derive(Clone, Copy)]
+struct Run(u64);
+
+impl Run {
+    /// Steps decoded (0: none, the bits start with a shape the table leaves to the grammar).
+    #[inline(always)]
+    fn steps(self) -> usize {
+        (self.0 >> 24 & 0xF) as usize
+    }
+
+    /// Bits those steps take.
+    #[inline(always)]
+    fn bits(self) -> u32 {
+        (self.0 >> 28 & 0xF) as u32
+    }
+
+    /// The last step's `fired` value.
+    #[inline(always)]
+    fn fired(self) -> u8 {
+        (self.0 >> 32) as u8
+    }
+
+    /// The ground class the first step changes to, if it changes.
+    #[inline(always)]
+    fn ground(self) -> Option<u8> {
+        (self.0 >> 40 & 1 != 0).then_some((self.0 >> 41 & 3) as u8)
+    }
+}
+
+const fn step_runs() -> [u64; 1 << LOOKUP_BITS] {
+    let mut table = [0u64; 1 << LOOKUP_BITS];
     let mut top = 0u32;
     while top < 1 << LOOKUP_BITS {
-        let (mut at, mut steps, mut counts) = (0u32, 0u32, 0u32);
-        loop {
-            // The step starting at bit `at` (from the top): its leading ones, if a 0 ends them.
-            let rest = (top << (32 - LOOKUP_BITS)) << at;
+        let (mut at, mut steps, mut counts) = (0u32, 0u32, 0u64);
+        let (mut fired, mut ground) = (NOT_FIRED as u64, 0u64);
+        while fired == NOT_FIRED as u64 {
+            // The step starting at bit `at` (from the top): an event first, if it has one.
+            let bits = (top << (32 - LOOKUP_BITS)) << at;
+            let mut event = 0u32;
+            let mut rest = bits;
+            if at + 8 <= LOOKUP_BITS && bits >> 27 == 0b11111 {
+                let payload = bits >> 24 & 3;
+                if bits >> 26 & 1 == 1 {
+                    fired = payload as u64;
+                } else if steps == 0 && payload != 3 {
+                    ground = 1 | (payload as u64) << 1;
+                } else {
+                    break;
+                }
+                event = 8;
+                rest = bits << 8;
+            }
+            // Its neighbour count: leading ones, if a 0 ends them.
             let ones = (!rest).leading_zeros();
-            if ones >= 4 || at + ones + 1 > LOOKUP_BITS {
+            if ones >= 4 || at + event + ones + 1 > LOOKUP_BITS {
+                // The step does not fit: drop its event.
+                if event == 8 {
+                    if fired != NOT_FIRED as u64 {
+                        fired = NOT_FIRED as u64;
+                    } else {
+                        ground = 0;
+                    }
+                }
                 break;
             }
-            counts |= ones << (2 * steps);
+            counts |= (ones as u64) << (2 * steps);
             steps += 1;
-            at += ones + 1;
+            at += event + ones + 1;
         }
-        table[top as usize] = counts | steps << 24 | at << 28;
+        table[top as usize] =
+            counts | (steps as u64) << 24 | (at as u64) << 28 | fired << 32 | ground << 40;
         top += 1;
     }
     table
 }
-
-/// Four two-bit neighbour counts (a byte of a [`PLAIN_RUNS`] entry) as four bytes, first count
+/// Four two-bit neighbour counts (a byte of a [`STEP_RUNS`] entry) as four bytes, first count
 /// lowest.
 static SPREAD_COUNTS: [u32; 256] = spread_table();
 
@@ -315,15 +373,15 @@ const fn spread_table() -> [u32; 256] {
     table
 }
 
-/// Stores the plain run `entry` (from [`PLAIN_RUNS`], `steps` not 0) at slot `count`, every step
-/// in `context` except the first, which gets `first_context`; returns the new step count.
+/// Stores the run `run` (`steps` not 0) at slot `count`, every step in `context` except the
+/// first, which gets `first_context`; returns the new step count.
 #[inline(always)]
 fn store_run(
     out: &mut StepBuffer,
     count: usize,
     first_context: u8,
     context: u8,
-    entry: u32,
+    run: Run,
 ) -> Result<usize, BadSteps> {
     let slots = count..count + RUN_SLOTS;
     let (Some(c), Some(f), Some(n)) = (
@@ -333,14 +391,17 @@ fn store_run(
     ) else {
         return Err(BadSteps);
     };
+    let steps = run.steps();
     c.copy_from_slice(&[context; RUN_SLOTS]);
     c[0] = first_context;
     f.copy_from_slice(&[NOT_FIRED; RUN_SLOTS]);
-    let spread = |shift: u32| SPREAD_COUNTS[(entry >> shift & 0xFF) as usize];
+    // `steps` is 1..=LOOKUP_BITS: the last step's slot is in the run.
+    f[(steps - 1) % RUN_SLOTS] = run.fired();
+    let spread = |shift: u32| SPREAD_COUNTS[(run.0 >> shift & 0xFF) as usize];
     n[..4].copy_from_slice(&spread(0).to_le_bytes());
     n[4..8].copy_from_slice(&spread(8).to_le_bytes());
     n[8..12].copy_from_slice(&spread(16).to_le_bytes());
-    let count = count + ((entry >> 24) & 0xF) as usize;
+    let count = count + steps;
     if count > MAX_STEPS_PER_FRAME {
         return Err(BadSteps);
     }
@@ -350,10 +411,10 @@ fn store_run(
 /// Decodes the steps of a batch starting as `first` says from `code` (which is followed by
 /// [`CODE_PADDING`] readable bytes in `padded`) into `out`; returns how many there were.
 ///
-/// The code is read through a 64-bit window whose bits past the end of the code are set to one:
-/// every step code ends with a 0 or has a fixed length checked against the end, so a step decoded
-/// from the window lies inside the code, and plain steps are decoded up to twelve at a time from a
-/// table.
+/// The code is read through a 64-bit window whose bits past the end of the code are set to one.
+/// Steps of the common shapes are decoded up to twelve at a time from [`STEP_RUNS`]: each ends
+/// with a 0 bit, so lies inside the code. The rest (counts above 3, two events in a step, the
+/// end of the code, malformed bits) is decoded one step at a time by the grammar.
 pub(crate) fn decode_steps(
     first: u8,
     padded: &[u8],
@@ -361,6 +422,8 @@ pub(crate) fn decode_steps(
 ) -> Result<usize, BadSteps> {
     /// Bits the longest step takes: state, two events and an escaped count.
     const LONGEST_STEP: u32 = 3 + 8 + 8 + 17;
+    /// Bits a table lookup may use: its index, then the state a firing leads to.
+    const LOOKUP_STEP: u32 = LOOKUP_BITS + 3;
     let code_len = padded.len().checked_sub(CODE_PADDING).ok_or(BadSteps)?;
     if first & 0xC0 != 0 || code_len == 0 {
         return Err(BadSteps);
@@ -379,11 +442,55 @@ pub(crate) fn decode_steps(
     let mut fired_last = false;
     let mut count = 0usize;
     loop {
+        // Runs from the table while the previous step did not fire (its state bits are read
+        // along with the firing).
+        while !fired_last {
+            if valid < LOOKUP_STEP {
+                w = window(padded, pos, total_bits);
+                valid = 64 - (pos & 7) as u32;
+            }
+            let run = Run(STEP_RUNS[(w >> (64 - LOOKUP_BITS)) as usize]);
+            if run.steps() == 0 {
+                break;
+            }
+            let new_ground = run.ground();
+            if new_ground == Some(ground) {
+                break;
+            }
+            ground = new_ground.unwrap_or(ground);
+            let context = state | ground << 4;
+            count = store_run(out, count, context | (entering as u8) << 3, context, run)?;
+            let bits = run.bits();
+            w <<= bits;
+            pos += bits as usize;
+            valid -= bits;
+            entering = false;
+            if run.fired() != NOT_FIRED {
+                // The state entered, unless the code ends here or the state is bad.
+                let next = (w >> 61) as u8;
+                fired_last = true;
+                if next as usize >= MAX_STATES {
+                    break;
+                }
+                state = next;
+                w <<= 3;
+                pos += 3;
+                valid -= 3;
+                fired_last = false;
+                entering = true;
+            }
+        }
+        // One step by the grammar. Past the first step, `entering` here means the table loop
+        // read this step's state bits with the firing before it: the batch cannot end here.
+        if pos > total_bits {
+            return Err(BadSteps);
+        }
         if valid < LONGEST_STEP {
             w = window(padded, pos, total_bits);
             valid = 64 - (pos & 7) as u32;
         }
-        if w >> 56 == 0xFF && total_bits - pos < 8 {
+        let step_start = !entering || count == 0;
+        if step_start && w >> 56 == 0xFF && total_bits - pos < 8 {
             break;
         }
         if count >= MAX_STEPS_PER_FRAME {
@@ -400,55 +507,23 @@ pub(crate) fn decode_steps(
             entering = true;
         }
         let mut fired = NOT_FIRED;
-        if w >= 0b11111 << 59 {
-            let mut ground_changed = false;
-            while w >= 0b11111 << 59 {
-                let payload = ((w >> 56) & 3) as u8;
-                if (w >> 58) & 1 == 0 {
-                    if ground_changed || payload == 3 || payload == ground {
-                        return Err(BadSteps);
-                    }
-                    ground = payload;
-                    ground_changed = true;
-                } else {
-                    if fired != NOT_FIRED || payload as usize >= MAX_TRANSITIONS {
-                        return Err(BadSteps);
-                    }
-                    fired = payload;
+        let mut ground_changed = false;
+        while w >= 0b11111 << 59 {
+            let payload = ((w >> 56) & 3) as u8;
+            if (w >> 58) & 1 == 0 {
+                if ground_changed || payload == 3 || payload == ground {
+                    return Err(BadSteps);
                 }
-                w <<= 8;
-                used += 8;
+                ground = payload;
+                ground_changed = true;
+            } else {
+                if fired != NOT_FIRED || payload as usize >= MAX_TRANSITIONS {
+                    return Err(BadSteps);
+                }
+                fired = payload;
             }
-        }
-        let context = state | ground << 4;
-        let entry = PLAIN_RUNS[(w >> (64 - LOOKUP_BITS)) as usize];
-        if entry >> 24 & 0xF != 0 && fired == NOT_FIRED {
-            // A run of plain steps, the first of which may be entering.
-            count = store_run(out, count, context | (entering as u8) << 3, context, entry)?;
-            let bits = entry >> 28;
-            w <<= bits;
-            used += bits;
-            pos += used as usize;
-            valid -= used;
-            fired_last = false;
-            entering = false;
-            // Further plain runs in the same context: the common case, kept in a tight loop.
-            loop {
-                if valid < LOOKUP_BITS {
-                    w = window(padded, pos, total_bits);
-                    valid = 64 - (pos & 7) as u32;
-                }
-                let entry = PLAIN_RUNS[(w >> (64 - LOOKUP_BITS)) as usize];
-                if entry >> 24 & 0xF == 0 {
-                    break;
-                }
-                count = store_run(out, count, context, context, entry)?;
-                let bits = entry >> 28;
-                w <<= bits;
-                pos += bits as usize;
-                valid -= bits;
-            }
-            continue;
+            w <<= 8;
+            used += 8;
         }
         let ones = (!w).leading_zeros();
         let (neighbours, bits) = if ones < 4 {
@@ -468,6 +543,7 @@ pub(crate) fn decode_steps(
         if pos > total_bits {
             return Err(BadSteps);
         }
+        let context = state | ground << 4;
         out.set(count, context | (entering as u8) << 3, fired, neighbours);
         count += 1;
         fired_last = fired != NOT_FIRED;
@@ -476,9 +552,10 @@ pub(crate) fn decode_steps(
     Ok(count)
 }
 
-/// The 64 bits of the code from bit `pos` (at most `total_bits`) on, bits past the code set to
-/// one; the top `64 - pos % 8` bits are valid. `pos` is inside the code or at its end, so the read
-/// stays inside the padding (a read out of bounds gives zeros rather than a panic).
+/// The 64 bits of the code from bit `pos` on, bits past the code set to one; the top
+/// `64 - pos % 8` bits are valid. `pos` is inside the code, at its end or (after a state field
+/// running past the end, which is malformed) two bits past it, so the read stays inside the
+/// padding (a read out of bounds gives zeros rather than a panic).
 #[inline(always)]
 fn window(padded: &[u8], pos: usize, total_bits: usize) -> u64 {
     let word = match padded
@@ -489,7 +566,7 @@ fn window(padded: &[u8], pos: usize, total_bits: usize) -> u64 {
         None => 0,
     };
     let w = word << (pos & 7);
-    let left = total_bits - pos;
+    let left = total_bits.saturating_sub(pos);
     if left < 64 {
         w | u64::MAX >> left
     } else {
@@ -546,6 +623,26 @@ mod tests {
         assert!(decode_steps(batch.first, &code[..len - 1 + CODE_PADDING], &mut out).is_err());
         let n = decode_steps(batch.first, &code[..len + 1 + CODE_PADDING], &mut out);
         assert_ne!(n, Ok(40));
+    }
+
+    /// A batch may end after a firing, but not inside the state bits that follow it, even when
+    /// they are a valid state.
+    #[test]
+    fn a_batch_ends_only_between_steps() {
+        let mut out = StepBuffer::new();
+        let mut padded = [0xFFu8; 2 + CODE_PADDING];
+        // Fired transition 1 with no neighbour (`11111 1 01`, `0`), then padding.
+        padded[..2].copy_from_slice(&[0b1111_1101, 0b0111_1111]);
+        assert_eq!(
+            decode_steps(0x10, &padded[..2 + CODE_PADDING], &mut out),
+            Ok(1)
+        );
+        // The same, then state 0 and nothing more.
+        padded[1] = 0b0000_1111;
+        assert_eq!(
+            decode_steps(0x10, &padded[..2 + CODE_PADDING], &mut out),
+            Err(BadSteps)
+        );
     }
 
     /// The step code read bit by bit, straight from the format's grammar.
