@@ -272,11 +272,13 @@ const _: () = assert!(LOOKUP_BITS as usize <= RUN_SLOTS);
 /// common shapes: neighbour counts of 0–3 (codes `0`, `10`, `110`, `1110`), the first step possibly
 /// changing the ground class (`11111 0 gg`, gg ≠ 3) and the last possibly firing (`11111 1 kk`).
 /// Events are rare but frequent enough (one every dozen steps) that leaving the table loop for
-/// each of them would cost more than decoding them here. Bits 0–23: the neighbour counts, two bits
-/// per step, first step lowest; 24–27: how many steps (0: the bits start otherwise, the step is
-/// decoded by the grammar); 28–31: the bits those steps take; 32–39: the last step's `fired`
-/// value ([`NOT_FIRED`] or the transition); bit 40: the first step changes the ground class to
-/// bits 41–42.
+/// each of them would cost more than decoding them here.
+///
+/// Bits 0–23: the neighbour counts, two bits per step, first step lowest; 24–27: how many steps
+/// (0: the bits start otherwise, the step is decoded by the grammar); 28–31: the bits those steps
+/// take; 32–39: the last step's `fired` value ([`NOT_FIRED`] or the transition); bit 40: the first
+/// step changes the ground class to bits 41–42; 44–46: 7 if the last step fired, else 0 (masks the
+/// state bits that follow a firing); 48–51: the bits to skip, with those state bits if it fired.
 static STEP_RUNS: [u64; 1 << LOOKUP_BITS] = step_runs();
 
 /// One [`STEP_RUNS`] entry.
@@ -306,6 +308,18 @@ impl Run {
     #[inline(always)]
     fn ground(self) -> Option<u8> {
         (self.0 >> 40 & 1 != 0).then_some((self.0 >> 41 & 3) as u8)
+    }
+
+    /// 7 if the last step fired (the next three bits are the state it enters), else 0.
+    #[inline(always)]
+    fn state_mask(self) -> u8 {
+        (self.0 >> 44 & 7) as u8
+    }
+
+    /// Bits to skip: those of the steps, then the state bits after a firing.
+    #[inline(always)]
+    fn skip(self) -> u32 {
+        (self.0 >> 48 & 0xF) as u32
     }
 }
 
@@ -349,8 +363,15 @@ const fn step_runs() -> [u64; 1 << LOOKUP_BITS] {
             steps += 1;
             at += event + ones + 1;
         }
-        table[top as usize] =
-            counts | (steps as u64) << 24 | (at as u64) << 28 | fired << 32 | ground << 40;
+        let fires = fired != NOT_FIRED as u64;
+        let skip = at + if fires { 3 } else { 0 };
+        table[top as usize] = counts
+            | (steps as u64) << 24
+            | (at as u64) << 28
+            | fired << 32
+            | ground << 40
+            | (if fires { 7 } else { 0 }) << 44
+            | (skip as u64) << 48;
         top += 1;
     }
     table
@@ -442,8 +463,8 @@ pub(crate) fn decode_steps(
     let mut fired_last = false;
     let mut count = 0usize;
     loop {
-        // Runs from the table while the previous step did not fire (its state bits are read
-        // along with the firing).
+        // Runs from the table, unless the previous step fired (the table reads the state bits
+        // after a firing along with it).
         while !fired_last {
             if valid < LOOKUP_STEP {
                 w = window(padded, pos, total_bits);
@@ -454,31 +475,21 @@ pub(crate) fn decode_steps(
                 break;
             }
             let new_ground = run.ground();
-            if new_ground == Some(ground) {
+            // The state a firing leads to (0 if nothing fired): past the end of the code it is
+            // 7, and the grammar ends the batch there.
+            let next = ((w << run.bits()) >> 61) as u8 & run.state_mask();
+            if new_ground == Some(ground) || next as usize >= MAX_STATES {
                 break;
             }
             ground = new_ground.unwrap_or(ground);
             let context = state | ground << 4;
             count = store_run(out, count, context | (entering as u8) << 3, context, run)?;
-            let bits = run.bits();
-            w <<= bits;
-            pos += bits as usize;
-            valid -= bits;
-            entering = false;
-            if run.fired() != NOT_FIRED {
-                // The state entered, unless the code ends here or the state is bad.
-                let next = (w >> 61) as u8;
-                fired_last = true;
-                if next as usize >= MAX_STATES {
-                    break;
-                }
-                state = next;
-                w <<= 3;
-                pos += 3;
-                valid -= 3;
-                fired_last = false;
-                entering = true;
-            }
+            state = state & !run.state_mask() | next;
+            entering = run.state_mask() != 0;
+            let skip = run.skip();
+            w <<= skip;
+            pos += skip as usize;
+            valid -= skip;
         }
         // One step by the grammar. Past the first step, `entering` here means the table loop
         // read this step's state bits with the firing before it: the batch cannot end here.
