@@ -196,6 +196,10 @@ pub(crate) const CODE_PADDING: usize = 8;
 const BUFFER_SLOTS: usize = MAX_STEPS_PER_FRAME + RUN_SLOTS;
 /// [`StepBuffer`]'s `fired` value for a step where no transition fired.
 const NOT_FIRED: u8 = 0xFF;
+/// The fields of a step context (a [`StepBuffer`] byte, laid out as the first-step byte).
+const STATE: u8 = 0x07;
+const ENTERING: u8 = 0x08;
+const GROUND: u8 = 0x30;
 
 /// The steps of one decoded batch, field by field. Between two events the steps of a batch differ
 /// only in their neighbour count, so the decoder fills a run of such steps with a few wide stores.
@@ -273,73 +277,78 @@ const _: () = assert!(LOOKUP_BITS as usize <= RUN_SLOTS);
 /// changing the ground class (`11111 0 gg`, gg ≠ 3) and the last possibly firing (`11111 1 kk`).
 /// Events are rare but frequent enough (one every dozen steps) that leaving the table loop for
 /// each of them would cost more than decoding them here.
-///
-/// Bits 0–23: the neighbour counts, two bits per step, first step lowest; 24–27: how many steps
-/// (0: the bits start otherwise, the step is decoded by the grammar); 28–31: the bits those steps
-/// take; 32–39: the last step's `fired` value ([`NOT_FIRED`] or the transition); bit 40: the first
-/// step changes the ground class to bits 41–42; 44–46: 7 if the last step fired, else 0 (masks the
-/// state bits that follow a firing); 48–51: the bits to skip, with those state bits if it fired.
-static STEP_RUNS: [u64; 1 << LOOKUP_BITS] = step_runs();
+static STEP_RUNS: [Run; 1 << LOOKUP_BITS] = step_runs();
 
-/// One [`STEP_RUNS`] entry.
+/// One [`STEP_RUNS`] entry: the neighbour counts of its steps, one byte each, so that they are
+/// stored with one copy, then four bytes saying what else the steps are (see the accessors).
 #[derive(Clone, Copy)]
-struct Run(u64);
+struct Run([u8; RUN_SLOTS]);
+
+/// Where a [`Run`] keeps what is not a neighbour count, past the counts of the most steps.
+const STEPS_AND_SKIP: usize = LOOKUP_BITS as usize;
+const BITS_AND_FIRES: usize = STEPS_AND_SKIP + 1;
+const FIRED: usize = STEPS_AND_SKIP + 2;
+const NEW_GROUND: usize = STEPS_AND_SKIP + 3;
+const _: () = assert!(NEW_GROUND < RUN_SLOTS);
 
 impl Run {
     /// Steps decoded (0: none, the bits start with a shape the table leaves to the grammar).
     #[inline(always)]
-    fn steps(self) -> usize {
-        (self.0 >> 24 & 0xF) as usize
-    }
-
-    /// Bits those steps take.
-    #[inline(always)]
-    fn bits(self) -> u32 {
-        (self.0 >> 28 & 0xF) as u32
-    }
-
-    /// The last step's `fired` value.
-    #[inline(always)]
-    fn fired(self) -> u8 {
-        (self.0 >> 32) as u8
-    }
-
-    /// The ground class the first step changes to, if it changes.
-    #[inline(always)]
-    fn ground(self) -> Option<u8> {
-        (self.0 >> 40 & 1 != 0).then_some((self.0 >> 41 & 3) as u8)
-    }
-
-    /// 7 if the last step fired (the next three bits are the state it enters), else 0.
-    #[inline(always)]
-    fn state_mask(self) -> u8 {
-        (self.0 >> 44 & 7) as u8
+    fn steps(&self) -> usize {
+        (self.0[STEPS_AND_SKIP] & 0xF) as usize
     }
 
     /// Bits to skip: those of the steps, then the state bits after a firing.
     #[inline(always)]
-    fn skip(self) -> u32 {
-        (self.0 >> 48 & 0xF) as u32
+    fn skip(&self) -> u32 {
+        (self.0[STEPS_AND_SKIP] >> 4) as u32
+    }
+
+    /// Bits the steps take.
+    #[inline(always)]
+    fn bits(&self) -> u32 {
+        (self.0[BITS_AND_FIRES] & 0xF) as u32
+    }
+
+    /// 15 if the last step fired (the next three bits are the state it enters), else 0: a mask
+    /// that selects the context after the run without a branch.
+    #[inline(always)]
+    fn fires(&self) -> u8 {
+        self.0[BITS_AND_FIRES] >> 4
+    }
+
+    /// The last step's `fired` value ([`NOT_FIRED`] or the transition).
+    #[inline(always)]
+    fn fired(&self) -> u8 {
+        self.0[FIRED]
+    }
+
+    /// 0 if the ground class stays, else `0xC0 | class << 4` (the class where a step context
+    /// holds it, the top bits saying it changes).
+    #[inline(always)]
+    fn ground(&self) -> u8 {
+        self.0[NEW_GROUND]
     }
 }
 
-const fn step_runs() -> [u64; 1 << LOOKUP_BITS] {
-    let mut table = [0u64; 1 << LOOKUP_BITS];
+const fn step_runs() -> [Run; 1 << LOOKUP_BITS] {
+    let mut table = [Run([0; RUN_SLOTS]); 1 << LOOKUP_BITS];
     let mut top = 0u32;
     while top < 1 << LOOKUP_BITS {
-        let (mut at, mut steps, mut counts) = (0u32, 0u32, 0u64);
-        let (mut fired, mut ground) = (NOT_FIRED as u64, 0u64);
-        while fired == NOT_FIRED as u64 {
+        let run = &mut table[top as usize].0;
+        let (mut at, mut steps) = (0u32, 0usize);
+        let (mut fired, mut ground) = (NOT_FIRED, 0u8);
+        while fired == NOT_FIRED {
             // The step starting at bit `at` (from the top): an event first, if it has one.
             let bits = (top << (32 - LOOKUP_BITS)) << at;
             let mut event = 0u32;
             let mut rest = bits;
             if at + 8 <= LOOKUP_BITS && bits >> 27 == 0b11111 {
-                let payload = bits >> 24 & 3;
+                let payload = (bits >> 24 & 3) as u8;
                 if bits >> 26 & 1 == 1 {
-                    fired = payload as u64;
+                    fired = payload;
                 } else if steps == 0 && payload != 3 {
-                    ground = 1 | (payload as u64) << 1;
+                    ground = 0xC0 | payload << 4;
                 } else {
                     break;
                 }
@@ -351,58 +360,37 @@ const fn step_runs() -> [u64; 1 << LOOKUP_BITS] {
             if ones >= 4 || at + event + ones + 1 > LOOKUP_BITS {
                 // The step does not fit: drop its event.
                 if event == 8 {
-                    if fired != NOT_FIRED as u64 {
-                        fired = NOT_FIRED as u64;
+                    if fired != NOT_FIRED {
+                        fired = NOT_FIRED;
                     } else {
                         ground = 0;
                     }
                 }
                 break;
             }
-            counts |= (ones as u64) << (2 * steps);
+            run[steps] = ones as u8;
             steps += 1;
             at += event + ones + 1;
         }
-        let fires = fired != NOT_FIRED as u64;
+        let fires = fired != NOT_FIRED;
         let skip = at + if fires { 3 } else { 0 };
-        table[top as usize] = counts
-            | (steps as u64) << 24
-            | (at as u64) << 28
-            | fired << 32
-            | ground << 40
-            | (if fires { 7 } else { 0 }) << 44
-            | (skip as u64) << 48;
+        run[STEPS_AND_SKIP] = steps as u8 | (skip as u8) << 4;
+        run[BITS_AND_FIRES] = at as u8 | if fires { 0xF0 } else { 0 };
+        run[FIRED] = fired;
+        run[NEW_GROUND] = ground;
         top += 1;
     }
     table
 }
-/// Four two-bit neighbour counts (a byte of a [`STEP_RUNS`] entry) as four bytes, first count
-/// lowest.
-static SPREAD_COUNTS: [u32; 256] = spread_table();
 
-const fn spread_table() -> [u32; 256] {
-    let mut table = [0u32; 256];
-    let mut byte = 0u32;
-    while byte < 256 {
-        let mut i = 0;
-        while i < 4 {
-            table[byte as usize] |= (byte >> (2 * i) & 3) << (8 * i);
-            i += 1;
-        }
-        byte += 1;
-    }
-    table
-}
-
-/// Stores the run `run` (`steps` not 0) at slot `count`, every step in `context` except the
-/// first, which gets `first_context`; returns the new step count.
+/// Stores the run `run` (`steps` not 0) at slot `count`, the first step in `context`, the others
+/// in `context` without the entering flag; returns the new step count.
 #[inline(always)]
 fn store_run(
     out: &mut StepBuffer,
     count: usize,
-    first_context: u8,
     context: u8,
-    run: Run,
+    run: &Run,
 ) -> Result<usize, BadSteps> {
     let slots = count..count + RUN_SLOTS;
     let (Some(c), Some(f), Some(n)) = (
@@ -413,15 +401,13 @@ fn store_run(
         return Err(BadSteps);
     };
     let steps = run.steps();
-    c.copy_from_slice(&[context; RUN_SLOTS]);
-    c[0] = first_context;
+    c.copy_from_slice(&[context & !ENTERING; RUN_SLOTS]);
+    c[0] = context;
     f.copy_from_slice(&[NOT_FIRED; RUN_SLOTS]);
     // `steps` is 1..=LOOKUP_BITS: the last step's slot is in the run.
     f[(steps - 1) % RUN_SLOTS] = run.fired();
-    let spread = |shift: u32| SPREAD_COUNTS[(run.0 >> shift & 0xFF) as usize];
-    n[..4].copy_from_slice(&spread(0).to_le_bytes());
-    n[4..8].copy_from_slice(&spread(8).to_le_bytes());
-    n[8..12].copy_from_slice(&spread(16).to_le_bytes());
+    // The bytes past the counts land in slots past the run, which the next run overwrites.
+    n.copy_from_slice(&run.0);
     let count = count + steps;
     if count > MAX_STEPS_PER_FRAME {
         return Err(BadSteps);
@@ -449,10 +435,9 @@ pub(crate) fn decode_steps(
     if first & 0xC0 != 0 || code_len == 0 {
         return Err(BadSteps);
     }
-    let mut state = first & 7;
-    let mut entering = first & 8 != 0;
-    let mut ground = (first >> 4) & 3;
-    if state as usize >= MAX_STATES || ground == 3 {
+    // The next step's state, entering flag and ground class, packed as in `first`.
+    let mut context = first;
+    if (context & STATE) as usize >= MAX_STATES || context & GROUND == GROUND {
         return Err(BadSteps);
     }
     let total_bits = code_len * 8;
@@ -465,34 +450,36 @@ pub(crate) fn decode_steps(
     loop {
         // Runs from the table, unless the previous step fired (the table reads the state bits
         // after a firing along with it).
-        while !fired_last {
-            if valid < LOOKUP_STEP {
-                w = window(padded, pos, total_bits);
-                valid = 64 - (pos & 7) as u32;
+        if !fired_last {
+            loop {
+                if valid < LOOKUP_STEP {
+                    w = window(padded, pos, total_bits);
+                    valid = 64 - (pos & 7) as u32;
+                }
+                let run = &STEP_RUNS[(w >> (64 - LOOKUP_BITS)) as usize];
+                let fires = run.fires();
+                // The state a firing leads to (0 if nothing fired): past the end of the code it is
+                // 7, and the grammar ends the batch there.
+                let next = ((w << run.bits()) >> 61) as u8 & fires;
+                let ground = run.ground();
+                let keep = !(ground >> 2 & GROUND);
+                // A "change" to the current ground class is malformed: the grammar says so.
+                let same_ground = ((context ^ ground) | keep) & GROUND == 0;
+                if run.steps() == 0 || same_ground || next as usize >= MAX_STATES {
+                    break;
+                }
+                let first_context = context & keep | ground & GROUND;
+                count = store_run(out, count, first_context, run)?;
+                context = first_context & !fires & (GROUND | STATE) | (next | ENTERING) & fires;
+                let skip = run.skip();
+                w <<= skip;
+                pos += skip as usize;
+                valid -= skip;
             }
-            let run = Run(STEP_RUNS[(w >> (64 - LOOKUP_BITS)) as usize]);
-            if run.steps() == 0 {
-                break;
-            }
-            let new_ground = run.ground();
-            // The state a firing leads to (0 if nothing fired): past the end of the code it is
-            // 7, and the grammar ends the batch there.
-            let next = ((w << run.bits()) >> 61) as u8 & run.state_mask();
-            if new_ground == Some(ground) || next as usize >= MAX_STATES {
-                break;
-            }
-            ground = new_ground.unwrap_or(ground);
-            let context = state | ground << 4;
-            count = store_run(out, count, context | (entering as u8) << 3, context, run)?;
-            state = state & !run.state_mask() | next;
-            entering = run.state_mask() != 0;
-            let skip = run.skip();
-            w <<= skip;
-            pos += skip as usize;
-            valid -= skip;
         }
-        // One step by the grammar. Past the first step, `entering` here means the table loop
-        // read this step's state bits with the firing before it: the batch cannot end here.
+        // One step by the grammar. Past the first step, an entering context here means the
+        // table loop read this step's state bits with the firing before it: the batch cannot
+        // end here.
         if pos > total_bits {
             return Err(BadSteps);
         }
@@ -500,7 +487,7 @@ pub(crate) fn decode_steps(
             w = window(padded, pos, total_bits);
             valid = 64 - (pos & 7) as u32;
         }
-        let step_start = !entering || count == 0;
+        let step_start = context & ENTERING == 0 || count == 0;
         if step_start && w >> 56 == 0xFF && total_bits - pos < 8 {
             break;
         }
@@ -509,23 +496,23 @@ pub(crate) fn decode_steps(
         }
         let mut used = 0u32;
         if fired_last {
-            state = (w >> 61) as u8;
+            let state = (w >> 61) as u8;
             if state as usize >= MAX_STATES {
                 return Err(BadSteps);
             }
+            context = context & GROUND | state | ENTERING;
             w <<= 3;
             used += 3;
-            entering = true;
         }
         let mut fired = NOT_FIRED;
         let mut ground_changed = false;
         while w >= 0b11111 << 59 {
             let payload = ((w >> 56) & 3) as u8;
             if (w >> 58) & 1 == 0 {
-                if ground_changed || payload == 3 || payload == ground {
+                if ground_changed || payload == 3 || payload << 4 == context & GROUND {
                     return Err(BadSteps);
                 }
-                ground = payload;
+                context = context & !GROUND | payload << 4;
                 ground_changed = true;
             } else {
                 if fired != NOT_FIRED || payload as usize >= MAX_TRANSITIONS {
@@ -554,11 +541,10 @@ pub(crate) fn decode_steps(
         if pos > total_bits {
             return Err(BadSteps);
         }
-        let context = state | ground << 4;
-        out.set(count, context | (entering as u8) << 3, fired, neighbours);
+        out.set(count, context, fired, neighbours);
         count += 1;
         fired_last = fired != NOT_FIRED;
-        entering = false;
+        context &= !ENTERING;
     }
     Ok(count)
 }
