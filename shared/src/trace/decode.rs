@@ -6,7 +6,7 @@
 
 use heapless::Vec;
 
-use crate::trace::frame::{decode_frame, tag, FrameError, MAX_FRAME};
+use crate::trace::frame::{decode_frame, single_block_payload, tag, FrameError, MAX_FRAME};
 use crate::trace::header::parse_header_body;
 use crate::trace::steps::{decode_steps, StepBuffer, CODE_PADDING};
 use crate::trace::{
@@ -165,6 +165,15 @@ enum Chunk {
     Record,
 }
 
+/// Where the payload of a frame whose CRC matched lies.
+#[derive(Clone, Copy)]
+enum Payload {
+    /// In the dump, `len` bytes from `start` (a frame of one COBS block).
+    Dump { start: usize, len: usize },
+    /// In [`Decoder::scratch`], its first `len` bytes (COBS undone).
+    Scratch { len: usize },
+}
+
 /// Iterates over the records of a dump, in dump order, expanding steps frames into steps.
 /// [`Decoder::report`] says what was damaged so far; it is complete once the iterator is done.
 pub struct Decoder<'a> {
@@ -224,20 +233,32 @@ impl<'a> Decoder<'a> {
             self.pos = self.input.len();
             return None;
         };
-        let input = self.input;
-        let chunk = &input[self.pos..self.pos + len];
+        let at = self.pos;
         self.pos += len + 1;
-        if chunk.is_empty() {
+        if len == 0 {
             return Some(Chunk::Nothing);
         }
-        Some(self.chunk(chunk))
+        Some(self.chunk(at, len))
     }
 
-    fn chunk(&mut self, chunk: &[u8]) -> Chunk {
+    /// Reads the chunk of `len` bytes at `at` in the dump.
+    fn chunk(&mut self, at: usize, len: usize) -> Chunk {
+        let input = self.input;
+        let chunk = &input[at..at + len];
+        // Most frames are one COBS block, read where it lies when the dump holds the padding the
+        // step decoder may read past the payload (its CRC, the delimiter and three bytes more).
+        if let Some(payload) = single_block_payload(chunk) {
+            if at + 1 + payload.len() + CODE_PADDING <= input.len() {
+                return self.frame(Payload::Dump {
+                    start: at + 1,
+                    len: payload.len(),
+                });
+            }
+        }
         let e = match decode_frame(chunk, &mut self.scratch) {
-            Ok(n) => {
-                let n = n.len();
-                return self.frame(n);
+            Ok(payload) => {
+                let len = payload.len();
+                return self.frame(Payload::Scratch { len });
             }
             Err(e) => e,
         };
@@ -250,20 +271,25 @@ impl<'a> Decoder<'a> {
                 continue;
             }
             if let Ok(payload) = decode_frame(tail, &mut self.scratch) {
-                let n = payload.len();
+                let len = payload.len();
                 self.report.resynchronised += 1;
                 self.report.damaged_bytes += start as u64;
-                return self.frame(n);
+                return self.frame(Payload::Scratch { len });
             }
         }
         self.report.damaged_bytes += chunk.len() as u64;
         Chunk::Nothing
     }
 
-    /// Parses the payload in `scratch[..n]` (its CRC matched).
-    fn frame(&mut self, n: usize) -> Chunk {
+    /// Parses the payload at `at` (its CRC matched).
+    fn frame(&mut self, at: Payload) -> Chunk {
         self.report.frames += 1;
-        let payload = &self.scratch[..n];
+        // The payload is `buf[start..end]`, followed by at least `CODE_PADDING` bytes of `buf`.
+        let (buf, start, end) = match at {
+            Payload::Dump { start, len } => (self.input, start, start + len),
+            Payload::Scratch { len } => (&self.scratch[..], 0, len),
+        };
+        let payload = &buf[start..end];
         let Some(((kind, robot, seq), body)) = parse_prefix(payload) else {
             self.report.malformed += 1;
             return Chunk::Nothing;
@@ -276,7 +302,7 @@ impl<'a> Decoder<'a> {
             tag::STEPS => {
                 let parsed = match varint_u32(body) {
                     Some((start, &[first, ref code @ ..])) => {
-                        let padded = &self.scratch[n - code.len()..n + CODE_PADDING];
+                        let padded = &buf[end - code.len()..end + CODE_PADDING];
                         decode_steps(first, padded, &mut self.steps)
                             .map(|count| (start, count))
                             .map_err(|_| Malformed)

@@ -223,6 +223,19 @@ pub fn decode_frame<'s>(chunk: &[u8], scratch: &'s mut [u8]) -> Result<&'s [u8],
     Ok(&scratch[..body])
 }
 
+/// The payload of `chunk` (the bytes between two delimiters) if it is a frame made of a single
+/// COBS block, as most frames are (no 0x00 in payload or CRC): the block's bytes are then the
+/// payload and CRC as they are, so they are checked in place rather than copied out. `None` if
+/// the chunk is not such a frame; [`decode_frame`] then says what it is.
+pub fn single_block_payload(chunk: &[u8]) -> Option<&[u8]> {
+    let (&code, block) = chunk.split_first()?;
+    if code as usize != chunk.len() || chunk.len() > MAX_FRAME - 1 {
+        return None;
+    }
+    let (payload, crc) = block.split_last_chunk::<CRC_LEN>()?;
+    (!payload.is_empty() && crc32_fast(payload) == u32::from_le_bytes(*crc)).then_some(payload)
+}
+
 /// COBS decoding of a delimiter-free chunk into `out`; returns the decoded length.
 ///
 /// Fast path: without 0xFF codes the decoded bytes are the chunk minus its first byte with every
@@ -373,6 +386,48 @@ mod tests {
                 assert_eq!(crc32_fast(s), CRC_SMALL.checksum(s), "{start}..{end}");
             }
         }
+    }
+
+    /// A chunk read in place gives what [`decode_frame`] gives, and only for single-block frames.
+    #[test]
+    fn a_single_block_frame_reads_in_place_as_decoded() {
+        let mut x = 0x2545_F491u32;
+        let mut payload = [0u8; 300];
+        let mut out = [0u8; 2 * MAX_FRAME];
+        let mut scratch = [0u8; MAX_FRAME];
+        let (mut single, mut several) = (0, 0);
+        for case in 0..20_000usize {
+            let len = 1 + case % payload.len();
+            for b in payload[..len].iter_mut() {
+                x ^= x << 13;
+                x ^= x >> 17;
+                x ^= x << 5;
+                // Zero bytes in some payloads only.
+                *b = if case % 3 == 0 { x as u8 } else { x as u8 | 1 };
+            }
+            let n = encode_frame(&payload[..len], &mut out).unwrap();
+            let chunk = &mut out[..n - 1];
+            // Flip a bit in some frames.
+            if case % 5 == 0 {
+                chunk[(x as usize) % chunk.len()] ^= 1 << (x >> 8 & 7);
+            }
+            let chunk = &out[..n - 1];
+            let decoded = decode_frame(chunk, &mut scratch);
+            match single_block_payload(chunk) {
+                Some(p) => {
+                    assert_eq!(decoded, Ok(p), "case {case}");
+                    single += 1;
+                }
+                None => {
+                    assert!(
+                        decoded.is_err() || chunk[0] as usize != chunk.len(),
+                        "case {case}"
+                    );
+                    several += 1;
+                }
+            }
+        }
+        assert!(single > 1000 && several > 1000, "{single} {several}");
     }
 
     #[test]
