@@ -227,7 +227,7 @@ pub fn decode_frame<'s>(chunk: &[u8], scratch: &'s mut [u8]) -> Result<&'s [u8],
 /// COBS block, as most frames are (no 0x00 in payload or CRC): the block's bytes are then the
 /// payload and CRC as they are, so they are checked in place rather than copied out. `None` if
 /// the chunk is not such a frame; [`decode_frame`] then says what it is.
-pub fn single_block_payload(chunk: &[u8]) -> Option<&[u8]> {
+pub(crate) fn single_block_payload(chunk: &[u8]) -> Option<&[u8]> {
     let (&code, block) = chunk.split_first()?;
     if code as usize != chunk.len() || chunk.len() > MAX_FRAME - 1 {
         return None;
