@@ -449,32 +449,34 @@ pub(crate) fn decode_steps(
     let mut count = 0usize;
     loop {
         // Runs from the table, unless the previous step fired (the table reads the state bits
-        // after a firing along with it).
+        // after a firing along with it); two runs per check of the window, which holds both.
         if !fired_last {
-            loop {
-                if valid < LOOKUP_STEP {
+            'runs: loop {
+                if valid < 2 * LOOKUP_STEP {
                     w = window(padded, pos, total_bits);
                     valid = 64 - (pos & 7) as u32;
                 }
-                let run = &STEP_RUNS[(w >> (64 - LOOKUP_BITS)) as usize];
-                let fires = run.fires();
-                // The state a firing leads to (0 if nothing fired): past the end of the code it is
-                // 7, and the grammar ends the batch there.
-                let next = ((w << run.bits()) >> 61) as u8 & fires;
-                let ground = run.ground();
-                let keep = !(ground >> 2 & GROUND);
-                // A "change" to the current ground class is malformed: the grammar says so.
-                let same_ground = ((context ^ ground) | keep) & GROUND == 0;
-                if run.steps() == 0 || same_ground || next as usize >= MAX_STATES {
-                    break;
+                for _ in 0..2 {
+                    let run = &STEP_RUNS[(w >> (64 - LOOKUP_BITS)) as usize];
+                    let fires = run.fires();
+                    // The state a firing leads to (0 if nothing fired): past the end of the code
+                    // it is 7, and the grammar ends the batch there.
+                    let next = ((w << run.bits()) >> 61) as u8 & fires;
+                    let ground = run.ground();
+                    let keep = !(ground >> 2 & GROUND);
+                    // A "change" to the current ground class is malformed: the grammar says so.
+                    let same_ground = ((context ^ ground) | keep) & GROUND == 0;
+                    if run.steps() == 0 || same_ground || next as usize >= MAX_STATES {
+                        break 'runs;
+                    }
+                    let first_context = context & keep | ground & GROUND;
+                    count = store_run(out, count, first_context, run)?;
+                    context = first_context & !fires & (GROUND | STATE) | (next | ENTERING) & fires;
+                    let skip = run.skip();
+                    w <<= skip;
+                    pos += skip as usize;
+                    valid -= skip;
                 }
-                let first_context = context & keep | ground & GROUND;
-                count = store_run(out, count, first_context, run)?;
-                context = first_context & !fires & (GROUND | STATE) | (next | ENTERING) & fires;
-                let skip = run.skip();
-                w <<= skip;
-                pos += skip as usize;
-                valid -= skip;
             }
         }
         // One step by the grammar. Past the first step, an entering context here means the
