@@ -12,40 +12,53 @@ pub(crate) enum Purpose {
     RangeAndBearing = 6,
 }
 
+/// SplitMix64's increment.
+const GAMMA: u64 = 0x9E37_79B9_7F4A_7C15;
+
+/// SplitMix64's finaliser of `z + γ`: spreads a user seed over all 64 bits, and is the generator's
+/// output for state `z`.
+pub fn mix(mut z: u64) -> u64 {
+    z = z.wrapping_add(GAMMA);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// The SplitMix64 generator: the world's streams and the buses' fault streams.
+#[derive(Clone, Debug)]
+pub(crate) struct SplitMix64(pub(crate) u64);
+
+impl SplitMix64 {
+    #[inline]
+    pub(crate) fn next_u64(&mut self) -> u64 {
+        let out = mix(self.0);
+        self.0 = self.0.wrapping_add(GAMMA);
+        out
+    }
+}
+
 /// A SplitMix64 stream with the few distributions the simulator needs.
 ///
 /// Each 64-bit output gives two 24-bit uniforms (bits 40..64, then 16..40), so the noise of a
 /// sensor array costs one generator step per two readings.
 #[derive(Clone, Debug)]
 pub(crate) struct Stream {
-    state: u64,
+    generator: SplitMix64,
     /// The second uniform of the last output, if not used yet.
     spare: Option<u32>,
-}
-
-/// SplitMix64 finaliser: spreads a user seed over all 64 bits.
-fn mix(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
 }
 
 impl Stream {
     pub(crate) fn new(seed: u64, purpose: Purpose) -> Self {
         Self {
-            state: mix(seed ^ mix(purpose as u64)),
+            generator: SplitMix64(mix(seed ^ mix(purpose as u64))),
             spare: None,
         }
     }
 
     #[inline]
     fn next_u64(&mut self) -> u64 {
-        self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
+        self.generator.next_u64()
     }
 
     #[inline]

@@ -171,13 +171,7 @@ impl RunOutcome {
     }
 }
 
-/// SplitMix64's finaliser.
-pub fn mix(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
+pub use crate::rng::mix;
 
 /// Seed of robot `robot`'s controller generator in the run seeded `seed`.
 pub fn robot_seed(seed: u64, robot: u16) -> u64 {

@@ -15,6 +15,7 @@ use embedded_hal::i2c::{ErrorKind, ErrorType, I2c, NoAcknowledgeSource, Operatio
 
 use super::ground::{self, GroundBoard};
 use super::rab::{self, RabBoard};
+use crate::rng::SplitMix64;
 
 /// Fault probabilities of one bus.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -91,22 +92,14 @@ impl embedded_hal::i2c::Error for BusError {
     }
 }
 
-/// SplitMix64: the fault stream (fast, and seeded per robot).
+/// The fault stream (SplitMix64, seeded per robot).
 #[derive(Clone, Debug)]
-struct FaultStream(u64);
+struct FaultStream(SplitMix64);
 
 impl FaultStream {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
     /// True with probability `p` (no draw when p is 0).
     fn chance(&mut self, p: f64) -> bool {
-        p > 0.0 && ((self.next() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)) < p
+        p > 0.0 && ((self.0.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)) < p
     }
 }
 
@@ -132,7 +125,7 @@ impl Bus {
             rab: RabBoard::default(),
             faults,
             faulty: !faults.is_none(),
-            stream: FaultStream(fault_seed),
+            stream: FaultStream(SplitMix64(fault_seed)),
             stats: BusStats::default(),
         }
     }
@@ -140,7 +133,7 @@ impl Bus {
     /// Flips one bit of `byte` with the corruption chance.
     fn corrupt(&mut self, byte: &mut u8) {
         if self.stream.chance(self.faults.corrupt_chance) {
-            *byte ^= 1 << (self.stream.next() >> 61);
+            *byte ^= 1 << (self.stream.0.next_u64() >> 61);
             self.stats.corrupted_bytes += 1;
         }
     }
