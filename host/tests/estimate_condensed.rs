@@ -11,12 +11,6 @@ use pfsm_host::ope::{self, Estimate, Start};
 use pfsm_shared::trace::Step;
 use pfsm_shared::{Action, Ground, Machine, Observation, TransitionDistribution};
 
-const MACHINE: &str = "--nstates 4 --s0 0 --rwm0 4 --n0 2 --n0x0 0 --c0x0 0 --p0x0 0.5 \
-    --n0x1 0 --c0x1 3 --p0x1 6 --w0x1 15.42 --s1 2 --n1 2 --n1x0 0 --c1x0 2 --p1x0 0.13 \
-    --n1x1 0 --c1x1 2 --p1x1 0.45 --s2 4 --att2 4.89 --n2 2 --n2x0 0 --c2x0 2 --p2x0 0.16 \
-    --n2x1 0 --c2x1 5 --p2x1 0.44 --s3 1 --n3 3 --n3x0 2 --c3x0 5 --p3x0 0.44 --n3x1 1 \
-    --c3x1 4 --p3x1 8 --w3x1 1.65 --n3x2 0 --c3x2 4 --p3x2 6 --w3x2 9.63";
-
 /// A small deterministic generator (SplitMix64).
 struct Rng(u64);
 
@@ -47,15 +41,10 @@ fn sample(machine: &Machine, rng: &mut Rng, len: usize) -> Vec<Step> {
         let s = &machine.states()[state as usize];
         let d = TransitionDistribution::of_state(s, observation, entering);
         let u = rng.uniform();
-        let mut acc = 0.0;
-        let mut fired = None;
-        for (k, &p) in d.takes().iter().enumerate() {
-            acc += p;
-            if u < acc {
-                fired = Some(k as u8);
-                break;
-            }
-        }
+        let fired = match d.action_at(u) {
+            Action::Take(k) => Some(k),
+            Action::Stay => None,
+        };
         steps.push(Step {
             state,
             entering,
@@ -145,7 +134,7 @@ fn close_estimate(
 
 #[test]
 fn condensed_estimates_equal_step_by_step_estimates() {
-    let m = machine(MACHINE);
+    let m = machine(FOUR_STATES);
     let mut rng = Rng(42);
     // Runs of different lengths, 4 robots each.
     let mut dumps = Vec::new();

@@ -108,4 +108,18 @@ impl TransitionDistribution {
     pub fn takes(&self) -> &[f64] {
         &self.take[..self.len]
     }
+
+    /// The action a uniform draw `u` ∈ [0, 1) picks by inversion: transition k for `u` in its
+    /// slice of the cumulative probabilities (transitions in order), staying above them. For
+    /// simulating a machine's steps from its exact distribution.
+    pub fn action_at(&self, u: f64) -> Action {
+        let mut below = 0.0;
+        for (k, &p) in self.takes().iter().enumerate() {
+            below += p;
+            if u < below {
+                return Action::Take(k as u8);
+            }
+        }
+        Action::Stay
+    }
 }

@@ -140,3 +140,35 @@ fn firing_probabilities_follow_the_condition_table() {
     assert_eq!(Ground::from_value(0.95), Ground::White);
     assert_eq!(Ground::from_value(1.0), Ground::White);
 }
+
+#[test]
+fn inversion_picks_each_action_over_its_share_of_the_unit_interval() {
+    let d = TransitionDistribution::from_firing(&[0.5, 0.25, 0.1]);
+    let (t0, t1) = (d.takes()[0], d.takes()[1]);
+    assert_eq!(d.action_at(0.0), Action::Take(0));
+    assert_eq!(d.action_at(t0 * 0.999), Action::Take(0));
+    assert_eq!(d.action_at(t0 * 1.001), Action::Take(1));
+    assert_eq!(d.action_at(t0 + t1 * 1.001), Action::Take(2));
+    assert_eq!(
+        d.action_at(1.0 - d.probability(Action::Stay) * 0.999),
+        Action::Stay
+    );
+    assert_eq!(d.action_at(0.999_999), Action::Stay);
+    // Over a fine grid of u, each action gets its probability's share.
+    let n = 100_000;
+    for action in [
+        Action::Take(0),
+        Action::Take(1),
+        Action::Take(2),
+        Action::Stay,
+    ] {
+        let share = (0..n)
+            .filter(|i| d.action_at((*i as f64 + 0.5) / n as f64) == action)
+            .count() as f64
+            / n as f64;
+        assert!(
+            (share - d.probability(action)).abs() < 2.0 / n as f64,
+            "{action:?}"
+        );
+    }
+}

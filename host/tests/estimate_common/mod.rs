@@ -13,6 +13,13 @@ use pfsm_shared::{parse, Ground, Machine, Observation};
 pub const TWO_STATES: &str = "--nstates 2 --s0 0 --rwm0 5 --n0 1 --n0x0 0 --c0x0 0 --p0x0 0.5 \
      --s1 2 --n1 1 --n1x0 0 --c1x0 2 --p1x0 0.25";
 
+/// A four-state machine from the AutoMoDe foraging results (attraction, neighbour conditions).
+pub const FOUR_STATES: &str = "--nstates 4 --s0 0 --rwm0 4 --n0 2 --n0x0 0 --c0x0 0 --p0x0 0.5 \
+    --n0x1 0 --c0x1 3 --p0x1 6 --w0x1 15.42 --s1 2 --n1 2 --n1x0 0 --c1x0 2 --p1x0 0.13 \
+    --n1x1 0 --c1x1 2 --p1x1 0.45 --s2 4 --att2 4.89 --n2 2 --n2x0 0 --c2x0 2 --p2x0 0.16 \
+    --n2x1 0 --c2x1 5 --p2x1 0.44 --s3 1 --n3 3 --n3x0 2 --c3x0 5 --p3x0 0.44 --n3x1 1 \
+    --c3x1 4 --p3x1 8 --w3x1 1.65 --n3x2 0 --c3x2 4 --p3x2 6 --w3x2 9.63";
+
 pub fn machine(text: &str) -> Machine {
     parse(text).unwrap()
 }
