@@ -34,8 +34,10 @@ pub(crate) struct Grid {
     /// Next robot in the same cell, or `NONE`.
     next: Vec<u32>,
     cell_of: Vec<u32>,
-    /// The pairs [`Grid::close_pairs`] found (its first entries, for small swarms).
+    /// The pairs [`Grid::close_pairs`] found last: its first `found_len` entries (the buffer keeps
+    /// its length between calls in small swarms).
     found: Vec<ClosePair>,
+    found_len: usize,
 }
 
 impl Grid {
@@ -50,6 +52,7 @@ impl Grid {
             next: Vec::new(),
             cell_of: Vec::new(),
             found: Vec::new(),
+            found_len: 0,
         }
     }
 
@@ -125,7 +128,8 @@ impl Grid {
                     len += 1;
                 }
             }
-            return &self.found[..len];
+            self.found_len = len;
+            return self.found();
         }
         self.rebuild(pos);
         let mut found = core::mem::take(&mut self.found);
@@ -144,8 +148,15 @@ impl Grid {
             }
         });
         found.sort_unstable_by_key(|p| (p.i, p.j));
+        self.found_len = found.len();
         self.found = found;
-        &self.found
+        self.found()
+    }
+
+    /// The pairs the last [`Grid::close_pairs`] found.
+    #[inline]
+    pub(crate) fn found(&self) -> &[ClosePair] {
+        &self.found[..self.found_len]
     }
 
     /// Calls `f(i, j)` once for every unordered pair of robots in the same or adjacent cells — a

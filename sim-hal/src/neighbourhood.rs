@@ -1,7 +1,7 @@
 //! Who is near whom, computed once per step and read by every sensor.
 
 use crate::geometry::Vec2;
-use crate::grid::{ClosePair, Grid};
+use crate::grid::Grid;
 use pfsm_shared::robot::BODY_RADIUS;
 
 /// Another robot as seen from one robot.
@@ -26,8 +26,6 @@ pub(crate) struct Neighbourhood {
     built_at: Vec<Vec2>,
     start: Vec<u32>,
     entries: Vec<Neighbour>,
-    /// The close pairs it was built from, ordered by `(i, j)`.
-    pairs: Vec<ClosePair>,
     fill: Vec<u32>,
 }
 
@@ -61,7 +59,6 @@ impl Neighbourhood {
             built_at: Vec::new(),
             start: vec![0],
             entries: Vec::new(),
-            pairs: Vec::new(),
             fill: Vec::new(),
         }
     }
@@ -69,14 +66,13 @@ impl Neighbourhood {
     /// Rebuilds over `pos`.
     pub(crate) fn rebuild(&mut self, pos: &[Vec2]) {
         let n = pos.len();
-        self.pairs.clear();
-        self.pairs
-            .extend_from_slice(self.grid.close_pairs(pos, self.reach));
+        // The close pairs it is built from, ordered by (i, j), stay in the grid.
+        let pairs = self.grid.close_pairs(pos, self.reach);
         self.built_at.clear();
         self.built_at.extend_from_slice(pos);
         self.start.clear();
         self.start.resize(n + 1, 0);
-        for pair in &self.pairs {
+        for pair in pairs {
             self.start[pair.i as usize + 1] += 1;
             self.start[pair.j as usize + 1] += 1;
         }
@@ -92,7 +88,7 @@ impl Neighbourhood {
         self.fill.extend_from_slice(&self.start[..n]);
         // Pairs come ordered by (i, j): robot k first meets the pairs (i, k), i < k, in order of
         // i, then the pairs (k, j) in order of j — its list is in id order.
-        for pair in &self.pairs {
+        for pair in pairs {
             let (i, j) = (pair.i as usize, pair.j as usize);
             let distance = pair.d2.sqrt();
             self.entries[self.fill[i] as usize] = Neighbour {
@@ -134,7 +130,7 @@ impl Neighbourhood {
             return false;
         }
         let r2 = reach * reach;
-        for pair in &self.pairs {
+        for pair in self.grid.found() {
             if (pos[pair.j as usize] - pos[pair.i as usize]).length_squared() < r2 {
                 out.push((pair.i, pair.j));
             }
