@@ -50,6 +50,33 @@ fn blocks(ab: Vec2, centre: Vec2, radius: f32) -> bool {
     (along > 0.0) & (along < len2) & (cross * cross < radius * radius * len2)
 }
 
+/// The offsets of a robot's neighbours within a reach ([`Neighbourhood::within`]).
+pub(crate) enum Within<'a> {
+    Gathered(&'a [Vec2]),
+    Listed { near: &'a [Neighbour], reach: f32 },
+}
+
+impl Within<'_> {
+    pub(crate) fn is_empty(&self) -> bool {
+        matches!(self, Within::Gathered([]))
+    }
+
+    /// Whether `f` holds for one of the offsets.
+    pub(crate) fn any(&self, mut f: impl FnMut(Vec2) -> bool) -> bool {
+        match self {
+            Within::Gathered(rels) => rels.iter().any(|&rel| f(rel)),
+            Within::Listed { near, reach } => near.iter().any(|n| n.distance < *reach && f(n.rel)),
+        }
+    }
+
+    pub(crate) fn for_each(&self, mut f: impl FnMut(Vec2)) {
+        self.any(|rel| {
+            f(rel);
+            false
+        });
+    }
+}
+
 impl Neighbourhood {
     /// An empty neighbourhood of reach `reach`, found with `grid` (cells at least `reach` wide).
     pub(crate) fn new(grid: Grid, reach: f32) -> Self {
@@ -144,25 +171,32 @@ impl Neighbourhood {
         &self.entries[self.start[robot] as usize..self.start[robot + 1] as usize]
     }
 
-    /// The offsets of `robot`'s neighbours closer than `reach`, in `out`'s first slots; returns
-    /// how many there are, which is more than [`NEAR_BODIES`] when they did not all fit.
+    /// The offsets of `robot`'s neighbours closer than `reach`, gathered into `buffer` — or, when
+    /// more than [`NEAR_BODIES`] are, read from its neighbour list.
     ///
-    /// Written without a branch per neighbour (each is written to the next free slot, which only
+    /// Gathered without a branch per neighbour (each is written to the next free slot, which only
     /// one within reach keeps; the last slot takes any excess): whether a neighbour is within a
     /// sensor's short reach is a coin flip for the branch predictor.
     #[inline]
-    pub(crate) fn gather_within(
-        &self,
+    pub(crate) fn within<'a>(
+        &'a self,
         robot: usize,
         reach: f32,
-        out: &mut [Vec2; NEAR_BODIES + 1],
-    ) -> usize {
+        buffer: &'a mut [Vec2; NEAR_BODIES + 1],
+    ) -> Within<'a> {
         let mut count = 0;
         for n in self.of(robot) {
-            out[count.min(NEAR_BODIES)] = n.rel;
+            buffer[count.min(NEAR_BODIES)] = n.rel;
             count += (n.distance < reach) as usize;
         }
-        count
+        if count > NEAR_BODIES {
+            Within::Listed {
+                near: self.of(robot),
+                reach,
+            }
+        } else {
+            Within::Gathered(&buffer[..count])
+        }
     }
 
     /// Whether no third body stands on the line between `robot` and its neighbour `n`
@@ -233,6 +267,42 @@ mod tests {
                 assert_eq!(got, expected, "robot {i} of {n}");
             }
         }
+    }
+
+    #[test]
+    fn within_gives_the_neighbours_in_reach_whether_gathered_or_listed() {
+        let pos = swarm(200, 5);
+        let mut near = Neighbourhood::new(Grid::new(1.3, 0.75), 0.75);
+        near.rebuild(&pos);
+        let (mut gathered, mut listed) = (0, 0);
+        for robot in 0..pos.len() {
+            for reach in [0.1, 0.3, 0.7] {
+                let expected: Vec<Vec2> = near
+                    .of(robot)
+                    .iter()
+                    .filter(|n| n.distance < reach)
+                    .map(|n| n.rel)
+                    .collect();
+                let mut buffer = [Vec2::default(); NEAR_BODIES + 1];
+                let within = near.within(robot, reach, &mut buffer);
+                match within {
+                    Within::Gathered(_) => gathered += 1,
+                    Within::Listed { .. } => listed += 1,
+                }
+                let mut got = vec![];
+                within.for_each(|rel| got.push(rel));
+                assert_eq!(got, expected, "robot {robot}, reach {reach}");
+                assert_eq!(within.is_empty(), expected.is_empty());
+                assert_eq!(
+                    within.any(|rel| rel.x > 0.0),
+                    expected.iter().any(|r| r.x > 0.0)
+                );
+            }
+        }
+        assert!(
+            gathered > 100 && listed > 100,
+            "{gathered} gathered, {listed} listed"
+        );
     }
 
     #[test]

@@ -35,7 +35,6 @@ impl World {
         // by one would wait for the stores.
         let mut readings = [0.0; PROXIMITY_SENSORS];
         let reach = PROXIMITY_RING_RADIUS + PROXIMITY_RANGE;
-        let near = self.near.of(robot);
         // Walls a ray can reach, as a bit set (missions have at most 64 walls).
         let mut walls = 0u64;
         if !self.clear_of_walls(p, reach) {
@@ -47,10 +46,9 @@ impl World {
         }
         // Robots a ray can reach, relative to this one (at most all neighbours; found once, not
         // per ray).
-        let mut bodies = [Vec2::default(); NEAR_BODIES + 1];
-        let count = self.near.gather_within(robot, RAY_REACH, &mut bodies);
-        let overflow = count > NEAR_BODIES;
-        if walls != 0 || count > 0 {
+        let mut buffer = [Vec2::default(); NEAR_BODIES + 1];
+        let bodies = self.near.within(robot, RAY_REACH, &mut buffer);
+        if walls != 0 || !bodies.is_empty() {
             for (k, reading) in readings.iter_mut().enumerate() {
                 let dir = self.ray_dirs[k].rotate(f.x, f.y);
                 let start = p + dir * PROXIMITY_RING_RADIUS;
@@ -72,18 +70,11 @@ impl World {
                     }
                 }
                 let from = start - p;
-                let mut meet = |rel: Vec2| {
+                bodies.for_each(|rel| {
                     if let Some(t) = segment_enters_disc(from, delta, rel, BODY_RADIUS) {
                         nearest = nearest.min(t);
                     }
-                };
-                if overflow {
-                    near.iter()
-                        .filter(|n| n.distance < RAY_REACH)
-                        .for_each(|n| meet(n.rel));
-                } else {
-                    bodies[..count].iter().for_each(|&rel| meet(rel));
-                }
+                });
                 if nearest.is_finite() {
                     *reading = proximity_response(nearest * PROXIMITY_RANGE);
                 }
@@ -117,16 +108,8 @@ impl World {
             segment_enters_disc(Vec2::default(), to_light, rel, BODY_RADIUS)
                 .is_some_and(|t| t * height <= BODY_HEIGHT)
         };
-        let mut bodies = [Vec2::default(); NEAR_BODIES + 1];
-        let count = self.near.gather_within(robot, reach, &mut bodies);
-        let occluded = if count > NEAR_BODIES {
-            self.near
-                .of(robot)
-                .iter()
-                .any(|n| n.distance < reach && hides(n.rel))
-        } else {
-            bodies[..count].iter().any(|&rel| hides(rel))
-        };
+        let mut buffer = [Vec2::default(); NEAR_BODIES + 1];
+        let occluded = self.near.within(robot, reach, &mut buffer).any(hides);
         if occluded {
             return true;
         }
