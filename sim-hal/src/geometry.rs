@@ -149,15 +149,45 @@ pub fn atan2(y: f32, x: f32) -> f32 {
     ];
     let (ax, ay) = (x.abs(), y.abs());
     let (small, large) = (ax.min(ay), ax.max(ay));
-    if large == 0.0 {
-        return 0.0;
-    }
     let t = small / large;
     let s = t * t;
     let mut angle = t * P.iter().fold(0.0, |acc, &c| acc * s + c);
     angle = if ay > ax { FRAC_PI_2 - angle } else { angle };
     angle = if x < 0.0 { PI - angle } else { angle };
-    angle * if y < 0.0 { -1.0 } else { 1.0 }
+    angle *= if y < 0.0 { -1.0 } else { 1.0 };
+    // (0, 0) made 0/0 above; a select, not an early return, so that loops over many vectors
+    // vectorise.
+    if large == 0.0 {
+        0.0
+    } else {
+        angle
+    }
+}
+
+/// `normalize_angle(atan2(y, x) − heading)` for a heading in (−π, π]: the bearing of `(x, y)` seen
+/// from a robot with that heading. The difference lies in [−2π, 2π], where one exact correction
+/// (Sterbenz) gives the same number as [`normalize_angle`], without its loops.
+#[inline]
+pub fn bearing(y: f32, x: f32, heading: f32) -> f32 {
+    use core::f32::consts::{PI, TAU};
+    let a = atan2(y, x) - heading;
+    let a = if a <= -PI { a + TAU } else { a };
+    if a > PI {
+        a - TAU
+    } else {
+        a
+    }
+}
+
+/// [`bearing`] of many vectors at once: `out[i] = bearing(ys[i], xs[i], headings[i])`. Written
+/// as a plain loop over slices so that it vectorises (the same operations per element, so the same
+/// numbers).
+pub fn bearings(ys: &[f32], xs: &[f32], headings: &[f32], out: &mut [f32]) {
+    let n = out.len().min(ys.len()).min(xs.len()).min(headings.len());
+    let (ys, xs, headings, out) = (&ys[..n], &xs[..n], &headings[..n], &mut out[..n]);
+    for i in 0..n {
+        out[i] = bearing(ys[i], xs[i], headings[i]);
+    }
 }
 
 /// Fraction `t ∈ [0, 1]` of the segment `start → start + delta` where it enters the disc, if it does.
@@ -314,6 +344,31 @@ mod tests {
             assert!((atan2(y, x) - y.atan2(x)).abs() < 3e-7, "({y}, {x})");
         }
         assert_eq!(atan2(0.0, 0.0), 0.0);
+    }
+
+    #[test]
+    fn bearings_equal_the_wrapped_difference_bit_for_bit() {
+        use core::f32::consts::PI;
+        let mut ys = Vec::new();
+        let mut xs = Vec::new();
+        let mut hs = Vec::new();
+        for i in 0..4001 {
+            let a = i as f32 * (2.0 * PI / 4000.0) - PI;
+            for (k, r) in [0.0f32, 1e-3, 0.3, 2.0].into_iter().enumerate() {
+                ys.push(a.sin() * r);
+                xs.push(a.cos() * r);
+                // Headings over (−π, π], the ends included.
+                let h = normalize_angle(-(i as f32) * (2.0 * PI / 4000.0) + k as f32 * 0.77);
+                hs.push(if i == 0 { PI } else { h });
+            }
+        }
+        let mut out = vec![0.0; ys.len()];
+        bearings(&ys, &xs, &hs, &mut out);
+        for i in 0..ys.len() {
+            let expected = normalize_angle(atan2(ys[i], xs[i]) - hs[i]);
+            assert_eq!(out[i].to_bits(), expected.to_bits(), "{i}");
+            assert!(out[i] > -PI && out[i] <= PI);
+        }
     }
 
     #[test]

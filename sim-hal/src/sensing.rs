@@ -1,6 +1,6 @@
 //! The ARGoS e-puck sensor models evaluated on the current poses.
 
-use crate::geometry::{atan2, normalize_angle, segment_enters_disc, Vec2};
+use crate::geometry::{bearing, bearings, segment_enters_disc, Vec2};
 use crate::model::{BODY_HEIGHT, PROXIMITY_RANGE, PROXIMITY_RING_RADIUS};
 use crate::neighbourhood::NEAR_BODIES;
 use crate::sensors::{
@@ -26,6 +26,22 @@ impl World {
         self.sense_light(robot, &mut out.light);
         self.sense_ground(robot, &mut out.ground);
         self.sense_packets(robot, &mut out.packets);
+    }
+
+    /// [`World::sense_robot`] for every robot. Each sensor draws its noise from its own stream in
+    /// robot order, so sensing sensor by sensor over the swarm gives the same numbers as robot by
+    /// robot, and lets the bearings be computed in batches.
+    pub(crate) fn sense_swarm(&mut self, out: &mut [SensorReadings]) {
+        for (robot, readings) in out.iter_mut().enumerate() {
+            self.sense_proximity(robot, &mut readings.proximity);
+        }
+        self.sense_light_all(out);
+        for (robot, readings) in out.iter_mut().enumerate() {
+            self.sense_ground(robot, &mut readings.ground);
+        }
+        for (robot, readings) in out.iter_mut().enumerate() {
+            self.sense_packets(robot, &mut readings.packets);
+        }
     }
 
     fn sense_proximity(&mut self, robot: usize, out: &mut [f32; PROXIMITY_SENSORS]) {
@@ -136,24 +152,32 @@ impl World {
         false
     }
 
-    fn sense_light(&mut self, robot: usize, out: &mut [f32; PROXIMITY_SENSORS]) {
+    /// The direction to the light and the intensity it brings before the per-sensor angle factor
+    /// (0 when there is no light, or it is hidden or too far).
+    fn light_view(&self, robot: usize) -> (Vec2, f32) {
+        let Some(light) = self.mission.light else {
+            return (Vec2::default(), 0.0);
+        };
+        let p = self.pos[robot];
+        let to_light = light.position - p;
+        if self.light_occluded(robot, p, to_light, light.height) {
+            return (to_light, 0.0);
+        }
+        let distance = (to_light.length_squared() + light.height * light.height).sqrt();
+        (to_light, light_response(distance / light.intensity))
+    }
+
+    /// The eight light readings for a light of intensity `base` at `bearing` in the robot's
+    /// frame, with this robot's draw of sensor noise.
+    #[inline]
+    fn light_readings(&mut self, base: f32, bearing: f32) -> [f32; PROXIMITY_SENSORS] {
         let mut readings = [0.0; PROXIMITY_SENSORS];
-        if let Some(light) = self.mission.light {
-            let p = self.pos[robot];
-            let to_light = light.position - p;
-            if !self.light_occluded(robot, p, to_light, light.height) {
-                let distance = (to_light.length_squared() + light.height * light.height).sqrt();
-                let base = light_response(distance / light.intensity);
-                if base > 0.0 {
-                    let bearing =
-                        normalize_angle(atan2(to_light.y, to_light.x) - self.heading[robot]);
-                    for (reading, sensor) in readings.iter_mut().zip(self.light_angles) {
-                        // Both in (−π, π]: the angular distance without wrapping loops.
-                        let apart = (bearing - sensor).abs();
-                        let angular_distance = apart.min(core::f32::consts::TAU - apart);
-                        *reading += base * light_angle_factor(angular_distance);
-                    }
-                }
+        if base > 0.0 {
+            for (reading, sensor) in readings.iter_mut().zip(self.light_angles) {
+                // Both in (−π, π]: the angular distance without wrapping loops.
+                let apart = (bearing - sensor).abs();
+                let angular_distance = apart.min(core::f32::consts::TAU - apart);
+                *reading += base * light_angle_factor(angular_distance);
             }
         }
         let noise = self.mission.noise.light;
@@ -164,9 +188,35 @@ impl World {
         } else {
             [0.0; PROXIMITY_SENSORS]
         };
-        for ((out, reading), noise) in out.iter_mut().zip(readings).zip(noise) {
-            *out = (reading + noise).clamp(0.0, 1.0);
+        for (reading, noise) in readings.iter_mut().zip(noise) {
+            *reading = (*reading + noise).clamp(0.0, 1.0);
         }
+        readings
+    }
+
+    fn sense_light(&mut self, robot: usize, out: &mut [f32; PROXIMITY_SENSORS]) {
+        let (to_light, base) = self.light_view(robot);
+        let bearing = bearing(to_light.y, to_light.x, self.heading[robot]);
+        *out = self.light_readings(base, bearing);
+    }
+
+    /// [`World::sense_light`] for every robot, in passes: the bearings of all robots are computed
+    /// together in one loop that vectorises (the same numbers, robot by robot).
+    fn sense_light_all(&mut self, out: &mut [SensorReadings]) {
+        let mut pass = core::mem::take(&mut self.scratch.light);
+        pass.clear();
+        for robot in 0..out.len() {
+            let (to_light, base) = self.light_view(robot);
+            pass.y.push(to_light.y);
+            pass.x.push(to_light.x);
+            pass.base.push(base);
+        }
+        pass.bearing.resize(out.len(), 0.0);
+        bearings(&pass.y, &pass.x, &self.heading, &mut pass.bearing);
+        for (robot, readings) in out.iter_mut().enumerate() {
+            readings.light = self.light_readings(pass.base[robot], pass.bearing[robot]);
+        }
+        self.scratch.light = pass;
     }
 
     fn sense_ground(&mut self, robot: usize, out: &mut [f32; 3]) {
@@ -207,7 +257,7 @@ impl World {
             out.push(Packet {
                 sender: sender.other as u16,
                 range_cm: sender.distance * 100.0 - 7.0,
-                bearing: normalize_angle(atan2(sender.rel.y, sender.rel.x) - self.heading[robot]),
+                bearing: bearing(sender.rel.y, sender.rel.x, self.heading[robot]),
             });
         }
         // Nearest first (ties by id), whatever order the neighbourhood lists them in.

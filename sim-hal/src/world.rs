@@ -165,6 +165,29 @@ pub(crate) struct Scratch {
     pub(crate) moved: Vec<Vec2>,
     pub(crate) pairs: Vec<(u32, u32)>,
     pub(crate) near_walls: Vec<(u32, u32)>,
+    pub(crate) light: LightPass,
+}
+
+/// Per robot, what the light pass of sensing computes before the readings (see
+/// `World::sense_light_all`).
+#[derive(Clone, Debug, Default)]
+pub(crate) struct LightPass {
+    /// The vector to the light, by component.
+    pub(crate) x: Vec<f32>,
+    pub(crate) y: Vec<f32>,
+    /// Intensity before the angle factor (0 if the light is hidden).
+    pub(crate) base: Vec<f32>,
+    /// Direction of the light in the robot's frame.
+    pub(crate) bearing: Vec<f32>,
+}
+
+impl LightPass {
+    pub(crate) fn clear(&mut self) {
+        self.x.clear();
+        self.y.clear();
+        self.base.clear();
+        self.bearing.clear();
+    }
 }
 
 impl World {
@@ -369,9 +392,7 @@ impl World {
     /// Readings of every robot, in id order (same numbers as calling [`World::sense`] for each).
     pub fn sense_all(&mut self, out: &mut Vec<SensorReadings>) {
         out.resize_with(self.pos.len(), SensorReadings::default);
-        for (robot, readings) in out.iter_mut().enumerate() {
-            self.sense_robot(robot, readings);
-        }
+        self.sense_swarm(out);
     }
 
     /// Readings of one robot at the current poses. Each call draws sensor noise, so call it once per
