@@ -118,18 +118,28 @@ impl Stream {
 
     /// Standard normal, by Marsaglia and Tsang's ziggurat: one generator step and a table
     /// lookup for 98.8 % of the draws, exact in the tail.
+    ///
+    /// The rectangle test is inlined into the caller; the rest of the draw is out of line.
     #[inline]
     pub(crate) fn normal(&mut self) -> f32 {
         let z = ziggurat();
+        let bits = self.next_u64();
+        let layer = (bits & (LAYERS as u64 - 1)) as usize;
+        // Uniform in [−1, 1) from the 53 bits the layer index does not use.
+        let u = (bits >> 11) as f64 * (2.0 / (1u64 << 53) as f64) - 1.0;
+        let x = u * z.x[layer];
+        if x.abs() < z.x[layer + 1] {
+            return x as f32;
+        }
+        self.normal_outside(z, layer, u, x)
+    }
+
+    /// The rest of [`Stream::normal`] for a draw `x = u · x[layer]` outside its layer's
+    /// rectangle: the tail or the wedge, then new draws until one is accepted.
+    #[cold]
+    #[inline(never)]
+    fn normal_outside(&mut self, z: &Ziggurat, mut layer: usize, mut u: f64, mut x: f64) -> f32 {
         loop {
-            let bits = self.next_u64();
-            let layer = (bits & (LAYERS as u64 - 1)) as usize;
-            // Uniform in [−1, 1) from the 53 bits the layer index does not use.
-            let u = (bits >> 11) as f64 * (2.0 / (1u64 << 53) as f64) - 1.0;
-            let x = u * z.x[layer];
-            if x.abs() < z.x[layer + 1] {
-                return x as f32;
-            }
             if layer == 0 {
                 // The tail beyond R, by Marsaglia's exponential method.
                 loop {
@@ -143,6 +153,13 @@ impl Stream {
             // The wedge between the layer's rectangle and the curve.
             let y = z.f[layer] + self.open_unit() * (z.f[layer + 1] - z.f[layer]);
             if y < (-0.5 * x * x).exp() {
+                return x as f32;
+            }
+            let bits = self.next_u64();
+            layer = (bits & (LAYERS as u64 - 1)) as usize;
+            u = (bits >> 11) as f64 * (2.0 / (1u64 << 53) as f64) - 1.0;
+            x = u * z.x[layer];
+            if x.abs() < z.x[layer + 1] {
                 return x as f32;
             }
         }
