@@ -93,10 +93,11 @@ pub struct ReferenceModel {
     proximity: Vector2,
     light: Vector2,
     /// The votes of the last [`GROUND_HISTORY`] ground readings (a ring; each reading is
-    /// classified once, when it arrives).
+    /// classified once, when it arrives; slots not written yet hold no votes).
     ground_history: [Votes; GROUND_HISTORY],
-    ground_len: usize,
     ground_next: usize,
+    /// The votes summed over the ring, kept as readings come and go.
+    ground_votes: Votes,
     ground: f32,
     neighbours: u8,
     /// Oldest first: packets are appended with the current time, so the expired ones are always
@@ -120,8 +121,8 @@ impl ReferenceModel {
             proximity: Vector2::ZERO,
             light: Vector2::ZERO,
             ground_history: [Votes::default(); GROUND_HISTORY],
-            ground_len: 0,
             ground_next: 0,
+            ground_votes: Votes::default(),
             ground: 0.5,
             neighbours: 0,
             buffer: Deque::new(),
@@ -167,14 +168,13 @@ impl ReferenceModel {
     }
 
     fn update_ground(&mut self, reading: [f32; GROUND_SENSORS]) {
-        self.ground_history[self.ground_next] = Votes::of(&reading);
+        // The reading replaces the oldest in the ring (no votes while fewer than five came).
+        let votes = Votes::of(&reading);
+        let oldest = core::mem::replace(&mut self.ground_history[self.ground_next], votes);
         self.ground_next = (self.ground_next + 1) % GROUND_HISTORY;
-        self.ground_len = (self.ground_len + 1).min(GROUND_HISTORY);
-        let (mut black, mut white) = (0u32, 0u32);
-        for votes in &self.ground_history[..self.ground_len] {
-            black += votes.black;
-            white += votes.white;
-        }
+        self.ground_votes.black = self.ground_votes.black - oldest.black + votes.black;
+        self.ground_votes.white = self.ground_votes.white - oldest.white + votes.white;
+        let Votes { black, white } = self.ground_votes;
         self.ground = if black > 10 {
             0.0
         } else if white > 10 {

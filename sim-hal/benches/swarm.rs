@@ -7,7 +7,7 @@ use std::hint::black_box;
 use std::time::Instant;
 
 use pfsm_shared::parse;
-use sim_hal::{run, Mission, Mode, RunConfig};
+use sim_hal::{record, replay, run, Mission, Mode, RunConfig};
 
 const CANONICAL: &str = "--nstates 2 --s0 0 --rwm0 5 --n0 1 --n0x0 0 --c0x0 0 --p0x0 0.54 --s1 2 --n1 1 --n1x0 0 --c1x0 2 --p1x0 0.12";
 /// A four-state machine from the AutoMoDe foraging results (attraction, neighbour conditions).
@@ -44,11 +44,52 @@ fn measure(label: &str, machine: &str, mode: Mode) {
     );
 }
 
+/// The firmware's share: the controllers and their simulated devices replaying recorded
+/// readings, without the world (the same traces as the closed-loop runs).
+fn measure_firmware_alone(label: &str, machine: &str) {
+    let m = parse(machine).expect("valid machine");
+    let config = RunConfig::new(Mission::foraging());
+    let runs = 20u64;
+    let recordings: Vec<_> = (0..runs)
+        .map(|seed| record(&m, &config, 0, seed).expect("run").1)
+        .collect();
+    for (seed, recording) in recordings.iter().enumerate().take(3) {
+        black_box(replay(&m, &config, 0, seed as u64, recording).expect("replay"));
+    }
+    let mut best = f64::INFINITY;
+    for _ in 0..7 {
+        let start = Instant::now();
+        for (seed, recording) in recordings.iter().enumerate() {
+            black_box(replay(&m, &config, 0, seed as u64, recording).expect("replay"));
+        }
+        best = best.min(start.elapsed().as_secs_f64());
+    }
+    let mission = Mission::foraging();
+    let per_run = best / runs as f64;
+    let robot_steps = (mission.robots as u64 * mission.steps as u64) as f64;
+    println!(
+        "{label}: {:.2} M robot-steps/s, {:.3} ms per 20-robot 120 s run",
+        robot_steps / per_run / 1e6,
+        per_run * 1e3,
+    );
+}
+
 /// `SWARM_BENCH_COUNT=N`: only N firmware-in-the-loop runs of the canonical machine, for
 /// instruction counts under `valgrind --tool=callgrind` (wall time is meaningless on a loaded host).
+/// With `SWARM_BENCH_REPLAY=1` as well, the runs are recorded first and only their replays
+/// counted (subtract a run of `SWARM_BENCH_COUNT=0`, which only records).
 fn count_only(runs: u64) {
     let m = parse(CANONICAL).expect("valid machine");
     let config = RunConfig::new(Mission::foraging());
+    if std::env::var_os("SWARM_BENCH_REPLAY").is_some() {
+        let recordings: Vec<_> = (0..runs.max(1))
+            .map(|seed| record(&m, &config, 0, seed).expect("run").1)
+            .collect();
+        for (seed, recording) in recordings.iter().enumerate().take(runs as usize) {
+            black_box(replay(&m, &config, 0, seed as u64, recording).expect("replay"));
+        }
+        return;
+    }
     for seed in 0..runs {
         black_box(run(&m, &config, 0, seed).expect("run"));
     }
@@ -77,4 +118,5 @@ fn main() {
         CANONICAL,
         Mode::Direct,
     );
+    measure_firmware_alone("firmware and devices alone, canonical   ", CANONICAL);
 }

@@ -31,5 +31,5 @@ pub use model::{
 };
 pub use physics::drive;
 pub use sensors::{light_angle_factor, light_response, proximity_response, Packet, SensorReadings};
-pub use swarm::{run, Faults, Mode, RunConfig, RunError, RunOutcome};
+pub use swarm::{record, replay, run, Faults, Mode, Recording, RunConfig, RunError, RunOutcome};
 pub use world::{Pose, SimError, World};

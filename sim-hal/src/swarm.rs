@@ -90,6 +90,11 @@ pub enum RunError {
     },
     /// Faults are injected on the bus, which the direct mode does not have.
     FaultsNeedFirmwareMode,
+    /// A recording to replay has another number of robots than the mission.
+    RecordingMismatch {
+        robots: usize,
+        recorded: usize,
+    },
     /// A record could not be encoded (a machine the trace format cannot carry).
     Encode {
         robot: u16,
@@ -109,6 +114,10 @@ impl fmt::Display for RunError {
             RunError::FaultsNeedFirmwareMode => write!(
                 f,
                 "fault injection needs the firmware-in-the-loop mode (faults happen on the bus)"
+            ),
+            RunError::RecordingMismatch { robots, recorded } => write!(
+                f,
+                "the recording holds {recorded} robots' readings per step, the mission has {robots}"
             ),
             RunError::Encode { robot, error } => {
                 write!(
@@ -289,6 +298,72 @@ pub fn run(
     run: u32,
     seed: u64,
 ) -> Result<RunOutcome, RunError> {
+    validate(config)?;
+    let world = World::new(config.mission.clone(), seed)?;
+    with_devices(machine, config, run, seed, world)
+}
+
+/// Every robot's sensor readings at every step of a run: what the world showed the controllers.
+/// Replayed ([`replay`]), it drives the same controllers to the same traces without the world.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Recording {
+    /// Per step, every robot's readings in id order.
+    pub steps: Vec<Vec<SensorReadings>>,
+    /// The run's score.
+    pub score: f64,
+}
+
+/// [`run`], also recording every robot's readings at every step.
+pub fn record(
+    machine: &Machine,
+    config: &RunConfig,
+    run: u32,
+    seed: u64,
+) -> Result<(RunOutcome, Recording), RunError> {
+    validate(config)?;
+    let world = World::new(config.mission.clone(), seed)?;
+    let mut recorder = Recorder {
+        world,
+        recording: Recording::default(),
+    };
+    let outcome = with_devices(machine, config, run, seed, &mut recorder)?;
+    recorder.recording.score = outcome.record.score;
+    Ok((outcome, recorder.recording))
+}
+
+/// Runs the controllers of run `run` seeded `seed` on a recording of what they sensed, without
+/// the world: with the machine, configuration and seed of the recorded run it gives the same
+/// traces, as the controllers and their devices are deterministic. (The wheels move nothing, so
+/// a different machine would not see what it would have made the world show it.) The outcome's
+/// score is the recorded one.
+///
+/// The firmware's share of a run's cost is measured this way (`cargo bench -p sim-hal --bench
+/// swarm`).
+pub fn replay(
+    machine: &Machine,
+    config: &RunConfig,
+    run: u32,
+    seed: u64,
+    recording: &Recording,
+) -> Result<RunOutcome, RunError> {
+    validate(config)?;
+    let robots = config.mission.robots;
+    if let Some(readings) = recording.steps.iter().find(|r| r.len() != robots) {
+        return Err(RunError::RecordingMismatch {
+            robots,
+            recorded: readings.len(),
+        });
+    }
+    let playback = Playback {
+        recording,
+        robots,
+        next: 0,
+    };
+    with_devices(machine, config, run, seed, playback)
+}
+
+/// Checks the faults against the mission and the mode.
+fn validate(config: &RunConfig) -> Result<(), RunError> {
     let robots = config.mission.robots;
     config
         .faults
@@ -303,7 +378,114 @@ pub fn run(
     {
         return Err(RunError::NoSuchRobot { robot, robots });
     }
-    let world = World::new(config.mission.clone(), seed)?;
+    if config.mode == Mode::Direct && !config.faults.is_none() {
+        return Err(RunError::FaultsNeedFirmwareMode);
+    }
+    Ok(())
+}
+
+/// What the controllers run against: the world, or a recording of what it showed them.
+trait Surroundings {
+    fn robots(&self) -> usize;
+    fn steps(&self) -> u32;
+    /// Every robot's readings for this step.
+    fn sense(&mut self, out: &mut Vec<SensorReadings>);
+    fn set_wheels(&mut self, robot: usize, left: f32, right: f32) -> Result<(), SimError>;
+    /// Ends the step.
+    fn step(&mut self);
+    fn score(&self) -> f64;
+}
+
+impl Surroundings for World {
+    fn robots(&self) -> usize {
+        World::robots(self)
+    }
+    fn steps(&self) -> u32 {
+        self.mission().steps
+    }
+    #[inline]
+    fn sense(&mut self, out: &mut Vec<SensorReadings>) {
+        self.sense_all(out);
+    }
+    #[inline]
+    fn set_wheels(&mut self, robot: usize, left: f32, right: f32) -> Result<(), SimError> {
+        World::set_wheels(self, robot, left, right)
+    }
+    #[inline]
+    fn step(&mut self) {
+        World::step(self);
+    }
+    fn score(&self) -> f64 {
+        World::score(self)
+    }
+}
+
+/// The world, with each step's readings kept.
+struct Recorder {
+    world: World,
+    recording: Recording,
+}
+
+impl Surroundings for &mut Recorder {
+    fn robots(&self) -> usize {
+        self.world.robots()
+    }
+    fn steps(&self) -> u32 {
+        self.world.mission().steps
+    }
+    fn sense(&mut self, out: &mut Vec<SensorReadings>) {
+        self.world.sense_all(out);
+        self.recording.steps.push(out.clone());
+    }
+    fn set_wheels(&mut self, robot: usize, left: f32, right: f32) -> Result<(), SimError> {
+        self.world.set_wheels(robot, left, right)
+    }
+    fn step(&mut self) {
+        self.world.step();
+    }
+    fn score(&self) -> f64 {
+        self.world.score()
+    }
+}
+
+/// A recording played back; wheel commands go nowhere.
+struct Playback<'a> {
+    recording: &'a Recording,
+    robots: usize,
+    next: usize,
+}
+
+impl Surroundings for Playback<'_> {
+    fn robots(&self) -> usize {
+        self.robots
+    }
+    fn steps(&self) -> u32 {
+        self.recording.steps.len() as u32
+    }
+    fn sense(&mut self, out: &mut Vec<SensorReadings>) {
+        out.clone_from(&self.recording.steps[self.next]);
+    }
+    fn set_wheels(&mut self, _: usize, _: f32, _: f32) -> Result<(), SimError> {
+        Ok(())
+    }
+    fn step(&mut self) {
+        self.next += 1;
+    }
+    fn score(&self) -> f64 {
+        self.recording.score
+    }
+}
+
+/// Fits every robot with its devices for `config.mode` and runs the controllers against
+/// `surroundings`.
+fn with_devices<S: Surroundings>(
+    machine: &Machine,
+    config: &RunConfig,
+    run: u32,
+    seed: u64,
+    surroundings: S,
+) -> Result<RunOutcome, RunError> {
+    let robots = surroundings.robots();
     match config.mode {
         Mode::Firmware => {
             let mut boards = Vec::with_capacity(robots);
@@ -323,12 +505,9 @@ pub fn run(
                 });
                 boards.push(OnBus(bus));
             }
-            simulate(machine, world, run, seed, boards, devices)
+            simulate(machine, surroundings, run, seed, boards, devices)
         }
         Mode::Direct => {
-            if !config.faults.is_none() {
-                return Err(RunError::FaultsNeedFirmwareMode);
-            }
             let devices = (0..robots)
                 .map(|_| Robot {
                     infrared: SimInfrared::default(),
@@ -338,7 +517,7 @@ pub fn run(
                 })
                 .collect();
             let boards = (0..robots).map(|_| Direct).collect();
-            simulate(machine, world, run, seed, boards, devices)
+            simulate(machine, surroundings, run, seed, boards, devices)
         }
     }
 }
@@ -351,16 +530,16 @@ fn encode_error<T>(robot: u16, result: Result<T, LogError<EncodeError>>) -> Resu
     }
 }
 
-fn simulate<B: Boards>(
+fn simulate<B: Boards, S: Surroundings>(
     machine: &Machine,
-    mut world: World,
+    mut world: S,
     run: u32,
     seed: u64,
     mut boards: Vec<B>,
     mut devices: Vec<SimRobot<B>>,
 ) -> Result<RunOutcome, RunError> {
     let n = world.robots();
-    let steps = world.mission().steps;
+    let steps = world.steps();
     let queues: Vec<TraceQueue<QUEUE_BYTES>> = (0..n).map(|_| TraceQueue::new()).collect();
     let mut loggers = Vec::with_capacity(n);
     let mut controllers = Vec::with_capacity(n);
@@ -389,7 +568,7 @@ fn simulate<B: Boards>(
     let mut broadcasting: Vec<Option<u16>> = vec![None; n];
     let mut readings: Vec<SensorReadings> = Vec::with_capacity(n);
     for _ in 0..steps {
-        world.sense_all(&mut readings);
+        world.sense(&mut readings);
         for r in 0..n {
             let (device, board) = (&mut devices[r], &mut boards[r]);
             let seen = &readings[r];

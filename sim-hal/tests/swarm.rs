@@ -4,7 +4,7 @@
 use pfsm_shared::trace::{decode_all, Device, FaultKind, Record};
 use pfsm_shared::{parse, Machine};
 use sim_hal::devices::BusFaults;
-use sim_hal::{run, Faults, Mission, Mode, RunConfig, RunOutcome};
+use sim_hal::{record, replay, run, Faults, Mission, Mode, RunConfig, RunOutcome};
 
 const CANONICAL: &str = "--nstates 2 --s0 0 --rwm0 5 --n0 1 --n0x0 0 --c0x0 0 --p0x0 0.54 --s1 2 --n1 1 --n1x0 0 --c1x0 2 --p1x0 0.12";
 /// A machine that uses every device: neighbours, floor and light, attraction and repulsion.
@@ -228,5 +228,57 @@ fn bad_fault_settings_are_typed_errors() {
             1
         ),
         Err(sim_hal::RunError::FaultsNeedFirmwareMode)
+    );
+}
+
+#[test]
+fn replaying_a_recording_gives_the_run_s_traces_without_the_world() {
+    let faulty = Faults {
+        bus: BusFaults {
+            nack_chance: 0.01,
+            drop_chance: 0.01,
+            corrupt_chance: 0.002,
+        },
+        absent_ground: vec![3],
+    };
+    for (text, mode, faults) in [
+        (CANONICAL, Mode::Firmware, Faults::default()),
+        (BUSY, Mode::Firmware, faulty),
+        (BUSY, Mode::Direct, Faults::default()),
+    ] {
+        let m = machine(text);
+        let c = config(mode, faults);
+        let (outcome, recording) = record(&m, &c, 4, 9).unwrap();
+        assert_eq!(
+            outcome,
+            run(&m, &c, 4, 9).unwrap(),
+            "recording changes the run"
+        );
+        assert_eq!(recording.steps.len(), 1200);
+        assert!(recording.steps.iter().all(|r| r.len() == 20));
+        let replayed = replay(&m, &c, 4, 9, &recording).unwrap();
+        assert_eq!(replayed, outcome, "{mode:?}");
+        // Another seed seeds the controllers otherwise: other traces from the same readings.
+        assert_ne!(
+            replay(&m, &c, 4, 10, &recording).unwrap().traces,
+            outcome.traces
+        );
+    }
+    let m = machine(CANONICAL);
+    let c = config(Mode::Firmware, Faults::default());
+    let (_, recording) = record(&m, &c, 0, 1).unwrap();
+    let fewer = RunConfig {
+        mission: Mission {
+            robots: 19,
+            ..Mission::foraging()
+        },
+        ..c
+    };
+    assert_eq!(
+        replay(&m, &fewer, 0, 1, &recording),
+        Err(sim_hal::RunError::RecordingMismatch {
+            robots: 19,
+            recorded: 20
+        })
     );
 }
