@@ -91,23 +91,26 @@ impl Stream {
     #[inline]
     pub(crate) fn symmetric_array<const N: usize>(&mut self, half: f32) -> [f32; N] {
         const UNIT: f32 = 1.0 / (1u32 << 24) as f32;
-        let mut out = [0.0; N];
+        // The 24-bit integers first (one generator step per two), then all converted in one
+        // loop that vectorises.
+        let mut bits = [0u32; N];
         let mut start = 0;
-        if let (Some(b), Some(first)) = (self.spare, out.first_mut()) {
-            *first = half * (2.0 * (b as f32 * UNIT) - 1.0);
+        if let (Some(b), Some(first)) = (self.spare, bits.first_mut()) {
+            *first = b;
             self.spare = None;
             start = 1;
         }
-        let mut pairs = out[start..].chunks_exact_mut(2);
+        let mut pairs = bits[start..].chunks_exact_mut(2);
         for pair in &mut pairs {
             let x = self.next_u64();
-            pair[0] = half * (2.0 * ((x >> 40) as f32 * UNIT) - 1.0);
-            pair[1] = half * (2.0 * (((x >> 16) & 0xFF_FFFF) as f32 * UNIT) - 1.0);
+            pair[0] = (x >> 40) as u32;
+            pair[1] = ((x >> 16) & 0xFF_FFFF) as u32;
         }
         if let [last] = pairs.into_remainder() {
-            *last = self.symmetric(half);
+            *last = self.bits24();
         }
-        out
+        // Below 2²⁴: the signed conversion, which vectorises, is exact.
+        bits.map(|b| half * (2.0 * ((b as i32) as f32 * UNIT) - 1.0))
     }
 
     /// Uniform in (0, 1] with 53 bits.
