@@ -96,6 +96,17 @@ impl InfraredCalibration {
         normalise(delta as f32, self.delta_min as f32, self.delta_max as f32)
     }
 
+    /// The calibrated reading of the whole array from each sensor's (ambient, reflected) samples
+    /// in GCtronic's IR order: [`InfraredCalibration::proximity`] and
+    /// [`InfraredCalibration::light`] of every sensor, in the reference model's order.
+    pub fn reading(&self, samples: &[(u16, u16); PROXIMITY_SENSORS]) -> InfraredReading {
+        let ordered = from_gctronic_order(*samples);
+        InfraredReading {
+            proximity: ordered.map(|(ambient, reflected)| self.proximity(ambient, reflected)),
+            light: ordered.map(|(ambient, _)| self.light(ambient)),
+        }
+    }
+
     /// Calibrated light in [0, 1] from one sensor's ambient sample.
     pub fn light(&self, ambient: u16) -> f32 {
         // Inverted scale: a brighter scene gives a lower ambient value.
@@ -225,5 +236,23 @@ mod tests {
         assert_eq!(c.light(0), 1.0);
         assert!((c.light(1000) - 0.75).abs() < 1e-6);
         assert_eq!(normalise(5.0, 3.0, 3.0), 0.0, "empty span");
+    }
+
+    #[test]
+    fn the_array_reading_is_each_sensor_s_in_reference_order() {
+        let c = InfraredCalibration::DEFAULT;
+        // GCtronic IRk: ambient 3000 + 100k, reflected 2900 − 250k.
+        let samples: [(u16, u16); PROXIMITY_SENSORS] =
+            core::array::from_fn(|k| (3000 + 100 * k as u16, 2900 - 250 * k as u16));
+        let reading = c.reading(&samples);
+        for (i, &g) in GCTRONIC_INDEX.iter().enumerate() {
+            let (ambient, reflected) = samples[g];
+            assert_eq!(reading.proximity[i], c.proximity(ambient, reflected), "{i}");
+            assert_eq!(reading.light[i], c.light(ambient), "{i}");
+        }
+        assert!(
+            reading.proximity[0] > reading.proximity[7],
+            "IR7 reads closest"
+        );
     }
 }

@@ -20,9 +20,8 @@ use pfsm_shared::Machine;
 use crate::behaviour::WheelSpeeds;
 use crate::controller::{Controller, Robot};
 use crate::hal::{
-    from_gctronic_order, normalise, DeviceError, GroundSensor, InfraredCalibration,
-    InfraredReading, Packet, ProximityArray, RabReceiver, TraceSink, Wheels, GCTRONIC_INDEX,
-    MAX_PACKETS,
+    normalise, DeviceError, GroundSensor, InfraredCalibration, InfraredReading, Packet,
+    ProximityArray, RabReceiver, TraceSink, Wheels, GCTRONIC_INDEX, MAX_PACKETS,
 };
 use crate::logger::{Entry, FrameEncoder, LogError, Logger, TraceQueue};
 
@@ -218,14 +217,7 @@ impl ProximityArray for ScriptedInfrared {
     fn read(&mut self) -> Result<InfraredReading, ScriptedError> {
         let (step, fault) = self.0.tick(Device::Proximity);
         fault?;
-        let c = InfraredCalibration::DEFAULT;
-        let samples = infrared_samples(step);
-        let proximity = samples.map(|(ambient, reflected)| c.proximity(ambient, reflected));
-        let light = samples.map(|(ambient, _)| c.light(ambient));
-        Ok(InfraredReading {
-            proximity: from_gctronic_order(proximity),
-            light: from_gctronic_order(light),
-        })
+        Ok(InfraredCalibration::DEFAULT.reading(&infrared_samples(step)))
     }
 }
 

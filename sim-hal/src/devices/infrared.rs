@@ -8,9 +8,7 @@
 
 use core::convert::Infallible;
 
-use pfsm_firmware::hal::{
-    from_gctronic_order, InfraredCalibration, InfraredReading, ProximityArray, GCTRONIC_INDEX,
-};
+use pfsm_firmware::hal::{InfraredCalibration, InfraredReading, ProximityArray, GCTRONIC_INDEX};
 use pfsm_shared::robot::PROXIMITY_SENSORS;
 
 /// The calibration the simulated array is read with.
@@ -52,10 +50,6 @@ impl ProximityArray for SimInfrared {
     type Error = Infallible;
 
     fn read(&mut self) -> Result<InfraredReading, Infallible> {
-        let c = SIM_INFRARED_CALIBRATION;
-        Ok(InfraredReading {
-            proximity: from_gctronic_order(self.raw.map(|(a, r)| c.proximity(a, r))),
-            light: from_gctronic_order(self.raw.map(|(a, _)| c.light(a))),
-        })
+        Ok(SIM_INFRARED_CALIBRATION.reading(&self.raw))
     }
 }
