@@ -82,7 +82,7 @@ impl Stream {
     /// Uniform in [−half, half).
     #[inline]
     pub(crate) fn symmetric(&mut self, half: f32) -> f32 {
-        half * (2.0 * self.unit() - 1.0)
+        symmetric_from(self.bits24(), half)
     }
 
     /// N draws of U(−half, half), two per generator step (the same numbers as calling
@@ -90,7 +90,6 @@ impl Stream {
     /// readings in registers.
     #[inline]
     pub(crate) fn symmetric_array<const N: usize>(&mut self, half: f32) -> [f32; N] {
-        const UNIT: f32 = 1.0 / (1u32 << 24) as f32;
         // The 24-bit integers first (one generator step per two), then all converted in one
         // loop that vectorises.
         let mut bits = [0u32; N];
@@ -109,8 +108,7 @@ impl Stream {
         if let [last] = pairs.into_remainder() {
             *last = self.bits24();
         }
-        // Below 2²⁴: the signed conversion, which vectorises, is exact.
-        bits.map(|b| half * (2.0 * ((b as i32) as f32 * UNIT) - 1.0))
+        bits.map(|b| symmetric_from(b, half))
     }
 
     /// Uniform in (0, 1] with 53 bits.
@@ -167,6 +165,16 @@ impl Stream {
             }
         }
     }
+}
+
+/// `half · (2u − 1)` for the uniform `u = bits / 2²⁴` (24 bits), computed as
+/// `half · ((bits − 2²³) · 2⁻²³)`: the bracket is exact either way (an integer below 2²⁴ scaled by a
+/// power of two), so both give the one rounding of the same product — the same numbers in fewer
+/// operations, with a signed conversion that vectorises.
+#[inline]
+fn symmetric_from(bits: u32, half: f32) -> f32 {
+    const HALF_UNIT: f32 = 1.0 / (1u32 << 23) as f32;
+    half * ((bits as i32 - (1 << 23)) as f32 * HALF_UNIT)
 }
 
 /// Layers of the normal ziggurat.
@@ -339,6 +347,20 @@ mod tests {
                 let cond = both as f64 / pairs as f64;
                 let se = (p * (1.0 - p) / pairs as f64).sqrt();
                 assert!((cond - p).abs() <= 4.0 * se, "p {p}: after a loss {cond}");
+            }
+        }
+    }
+
+    #[test]
+    fn symmetric_draws_are_half_of_two_u_minus_one_bit_for_bit() {
+        for half in [0.05f32, 1.0, 0.3, 1e-30, 7.5e3] {
+            for bits in (0..1u32 << 24)
+                .step_by(4099)
+                .chain([0, (1 << 23) - 1, (1 << 24) - 1])
+            {
+                let u = bits as f32 * (1.0 / (1u32 << 24) as f32);
+                let expected = half * (2.0 * u - 1.0);
+                assert_eq!(symmetric_from(bits, half).to_bits(), expected.to_bits());
             }
         }
     }
