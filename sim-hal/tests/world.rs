@@ -480,12 +480,37 @@ fn same_seed_same_run() {
 
 #[test]
 fn sense_all_equals_sensing_each_robot() {
-    let mut a = World::new(Mission::foraging(), 3).unwrap();
-    let mut b = a.clone();
-    let mut all = Vec::new();
-    a.sense_all(&mut all);
-    for (r, expected) in all.iter().enumerate() {
-        assert_eq!(&read(&mut b, r), expected);
+    // Sensor by sensor over the swarm (sense_all) against robot by robot (sense), over runs long
+    // enough to meet walls, crowds, shadows and delivered messages.
+    for seed in [3, 4] {
+        let mut a = World::new(Mission::foraging(), seed).unwrap();
+        let mut b = a.clone();
+        let mut cmd = Commands(seed);
+        let mut all = Vec::new();
+        let (mut shaded, mut messages) = (0, 0);
+        for step in 0..400 {
+            a.sense_all(&mut all);
+            for (r, expected) in all.iter().enumerate() {
+                assert_eq!(
+                    &read(&mut b, r),
+                    expected,
+                    "seed {seed}, step {step}, robot {r}"
+                );
+                shaded += expected.light.iter().all(|&l| l < 0.06) as usize;
+                messages += expected.packets.len();
+            }
+            for r in 0..a.robots() {
+                let (left, right) = (cmd.next(), cmd.next());
+                a.set_wheels(r, left, right).unwrap();
+                b.set_wheels(r, left, right).unwrap();
+            }
+            a.step();
+            b.step();
+        }
+        assert!(
+            shaded > 0 && messages > 1000,
+            "{shaded} dark, {messages} messages"
+        );
     }
 }
 
