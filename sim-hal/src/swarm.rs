@@ -334,8 +334,9 @@ pub fn record(
 /// Runs the controllers of run `run` seeded `seed` on a recording of what they sensed, without
 /// the world: with the machine, configuration and seed of the recorded run it gives the same
 /// traces, as the controllers and their devices are deterministic. (The wheels move nothing, so
-/// a different machine would not see what it would have made the world show it.) The outcome's
-/// score is the recorded one.
+/// a different machine would not see what it would have made the world show it.) It runs as many
+/// steps as the recording holds, whatever the mission's length; the outcome's score is the
+/// recorded one.
 ///
 /// The firmware's share of a run's cost is measured this way (`cargo bench -p sim-hal --bench
 /// swarm`).
