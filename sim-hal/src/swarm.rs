@@ -348,6 +348,7 @@ pub fn replay(
     recording: &Recording,
 ) -> Result<RunOutcome, RunError> {
     validate(config)?;
+    config.mission.validate().map_err(SimError::from)?;
     let robots = config.mission.robots;
     if let Some(readings) = recording.steps.iter().find(|r| r.len() != robots) {
         return Err(RunError::RecordingMismatch {

@@ -4,7 +4,7 @@
 use pfsm_shared::trace::{decode_all, Device, FaultKind, Record};
 use pfsm_shared::{parse, Machine};
 use sim_hal::devices::BusFaults;
-use sim_hal::{record, replay, run, Faults, Mission, Mode, RunConfig, RunOutcome};
+use sim_hal::{record, replay, run, Faults, Mission, Mode, Recording, RunConfig, RunOutcome};
 
 const CANONICAL: &str = "--nstates 2 --s0 0 --rwm0 5 --n0 1 --n0x0 0 --c0x0 0 --p0x0 0.54 --s1 2 --n1 1 --n1x0 0 --c1x0 2 --p1x0 0.12";
 /// A machine that uses every device: neighbours, floor and light, attraction and repulsion.
@@ -281,4 +281,15 @@ fn replaying_a_recording_gives_the_run_s_traces_without_the_world() {
             recorded: 20
         })
     );
+    let none = RunConfig {
+        mission: Mission {
+            robots: 0,
+            ..Mission::foraging()
+        },
+        ..fewer
+    };
+    assert!(matches!(
+        replay(&m, &none, 0, 1, &Recording::default()),
+        Err(sim_hal::RunError::Sim(sim_hal::SimError::Mission(_)))
+    ));
 }
