@@ -120,7 +120,7 @@ pub fn estimates(evidence: &Evidence, modified: &Modified) -> Vec<Estimated> {
 /// Scores of `runs` runs of each machine, seeded from `seed` (common random numbers: run i of
 /// every machine meets the same arena).
 pub fn simulate(
-    machines: &[pfsm_shared::Machine],
+    machines: Vec<pfsm_shared::Machine>,
     runs: u32,
     seed: u64,
     settings: &Settings,
@@ -130,15 +130,16 @@ pub fn simulate(
     if machines.is_empty() {
         return Ok(Vec::new());
     }
+    let count = machines.len();
     let campaign = Campaign {
-        machines: machines.to_vec(),
+        machines,
         runs,
         seed,
         config: settings.run_config(),
     };
-    progress.stage(stage, machines.len() as u64 * runs as u64);
+    progress.stage(stage, count as u64 * runs as u64);
     let results = campaign.run(settings.jobs, None, &|| progress.tick())?;
-    let mut scores = vec![Vec::with_capacity(runs as usize); machines.len()];
+    let mut scores = vec![Vec::with_capacity(runs as usize); count];
     for r in results {
         scores[r.machine].push(r.score);
     }

@@ -148,6 +148,14 @@ impl Progress for Silent {
     fn note(&self, _: &str) {}
 }
 
+/// The modified machines of the cases at `indices`, in that order.
+fn modified_machines(cases: &[results::Case], indices: &[usize]) -> Vec<pfsm_shared::Machine> {
+    indices
+        .iter()
+        .map(|&i| cases[i].modified.machine.clone())
+        .collect()
+}
+
 /// Runs the whole reproduction and writes its outputs into `settings.out`.
 pub fn run(
     settings: &Settings,
@@ -216,12 +224,8 @@ pub fn run(
     let variations: Vec<usize> = (0..cases.len())
         .filter(|&i| cases[i].modified.kind == Kind::Variation)
         .collect();
-    let machines: Vec<_> = variations
-        .iter()
-        .map(|&i| cases[i].modified.machine.clone())
-        .collect();
     let scores = experiment::simulate(
-        &machines,
+        modified_machines(&cases, &variations),
         settings.screening_runs,
         seeds.screening,
         settings,
@@ -237,12 +241,8 @@ pub fn run(
     let compared: Vec<usize> = (0..cases.len())
         .filter(|&i| cases[i].screening.as_ref().is_none_or(|s| s.kept))
         .collect();
-    let machines: Vec<_> = compared
-        .iter()
-        .map(|&i| cases[i].modified.machine.clone())
-        .collect();
     let truths = experiment::simulate(
-        &machines,
+        modified_machines(&cases, &compared),
         settings.truth_runs,
         seeds.truth,
         settings,
