@@ -19,7 +19,7 @@ use std::time::{Duration, Instant};
 use pfsm_host::episode::DatasetBuilder;
 use pfsm_host::estimate::{estimate, Evidence, Likelihood, Modification, Setting, Target};
 use pfsm_shared::trace::Step;
-use pfsm_shared::{Action, Ground, Machine, Observation, TransitionDistribution};
+use pfsm_shared::{Ground, Machine, Observation};
 use rand_core::{RngCore, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 
@@ -33,11 +33,9 @@ fn uniform(rng: &mut Pcg64Mcg) -> f64 {
 
 /// One robot's steps sampled from `machine`.
 fn sample(machine: &Machine, rng: &mut Pcg64Mcg) -> Vec<Step> {
-    let mut steps = Vec::with_capacity(STEPS);
-    let (mut state, mut entering) = (0u8, true);
     let mut ground = Ground::White;
     let mut neighbours: i32 = 3;
-    for _ in 0..STEPS {
+    let observe = |rng: &mut Pcg64Mcg| {
         if uniform(rng) < 0.05 {
             ground = match rng.next_u32() % 3 {
                 0 => Ground::Black,
@@ -46,33 +44,12 @@ fn sample(machine: &Machine, rng: &mut Pcg64Mcg) -> Vec<Step> {
             };
         }
         neighbours = (neighbours + (rng.next_u32() % 3) as i32 - 1).clamp(0, 19);
-        let observation = Observation {
+        Observation {
             ground,
             neighbours: neighbours as u8,
-        };
-        let s = &machine.states()[state as usize];
-        let d = TransitionDistribution::of_state(s, observation, entering);
-        let u = uniform(rng);
-        let fired = match d.action_at(u) {
-            Action::Take(k) => Some(k),
-            Action::Stay => None,
-        };
-        debug_assert!(d.probability(fired.map_or(Action::Stay, Action::Take)) > 0.0);
-        steps.push(pfsm_shared::trace::Step {
-            state,
-            entering,
-            observation,
-            fired,
-        });
-        match fired {
-            Some(k) => {
-                state = s.transitions[k as usize].destination;
-                entering = true;
-            }
-            None => entering = false,
         }
-    }
-    steps
+    };
+    common::follow(machine, STEPS, rng, observe, uniform)
 }
 
 /// The dumps of `RUNS` runs; the score counts steps in state 1 on a black floor.

@@ -28,38 +28,13 @@ impl Rng {
     }
 }
 
-/// Steps sampled from `machine` under AutoMoDe's semantics with random observations.
+/// Steps sampled from `machine` with random observations.
 fn sample(machine: &Machine, rng: &mut Rng, len: usize) -> Vec<Step> {
-    let mut steps = Vec::new();
-    let (mut state, mut entering) = (0u8, true);
-    for _ in 0..len {
-        let ground = [Ground::Black, Ground::Gray, Ground::White][(rng.next() % 3) as usize];
-        let observation = Observation {
-            ground,
-            neighbours: (rng.next() % 8) as u8,
-        };
-        let s = &machine.states()[state as usize];
-        let d = TransitionDistribution::of_state(s, observation, entering);
-        let u = rng.uniform();
-        let fired = match d.action_at(u) {
-            Action::Take(k) => Some(k),
-            Action::Stay => None,
-        };
-        steps.push(Step {
-            state,
-            entering,
-            observation,
-            fired,
-        });
-        match fired {
-            Some(k) => {
-                state = s.transitions[k as usize].destination;
-                entering = true;
-            }
-            None => entering = false,
-        }
-    }
-    steps
+    let observe = |rng: &mut Rng| Observation {
+        ground: [Ground::Black, Ground::Gray, Ground::White][(rng.next() % 3) as usize],
+        neighbours: (rng.next() % 8) as u8,
+    };
+    follow(machine, len, rng, observe, Rng::uniform)
 }
 
 fn action(step: &Step) -> Action {
@@ -183,30 +158,19 @@ fn condensed_estimates_equal_step_by_step_estimates() {
             }
             let whole = episodes.evaluate(Start::Initial);
             let what = format!("{modification:?} {likelihood}");
-            numbers += usize::from(close_estimate(
-                e.get(Method::EpisodeOis).score,
-                whole.ois.estimate,
-                scale,
-                &what,
-            ));
-            close_estimate(
-                e.get(Method::EpisodeWis).score,
-                whole.wis.estimate,
-                scale,
-                &what,
-            );
-            close_estimate(
-                e.get(Method::EpisodePdis).score,
-                whole.pdis.estimate,
-                scale,
-                &what,
-            );
-            close_estimate(
-                e.get(Method::EpisodeCwpdis).score,
-                whole.cwpdis.estimate,
-                scale,
-                &what,
-            );
+            let episode_methods = [
+                (Method::EpisodeOis, &whole.ois),
+                (Method::EpisodeWis, &whole.wis),
+                (Method::EpisodePdis, &whole.pdis),
+                (Method::EpisodeCwpdis, &whole.cwpdis),
+            ];
+            for (method, evaluation) in episode_methods {
+                let close = close_estimate(e.get(method).score, evaluation.estimate, scale, &what);
+                // Defined estimates are counted once per case, by the first method.
+                if method == Method::EpisodeOis {
+                    numbers += usize::from(close);
+                }
+            }
             // First-visit values per target state.
             for s in &e.states {
                 let visit = episodes.evaluate(Start::FirstVisit(u32::from(s.behaviour_state)));

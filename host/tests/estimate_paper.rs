@@ -96,14 +96,7 @@ fn analyzer_divides_by_the_number_of_transitions_of_each_machine() {
     let b = floor(&m, &[(White, None), (White, None), (White, None)]);
     let data = dataset(vec![("r.bin".into(), dump(&m, 1, 2.0, &[a, b]))]);
     let evidence = Evidence::new(&data);
-    let target = Target::new(
-        &m,
-        &Modification::RemoveState {
-            state: 2,
-            settings: vec![],
-        },
-    )
-    .unwrap();
+    let target = removal(&m, 2);
     let analyzer = estimate(&evidence, &target, Likelihood::Analyzer).unwrap();
     // A: (0.5/1)/(0.5/2) = 2; B: no fire, 1. Episode OIS = (2·1 + 1·1)/2 per robot, × 2 robots.
     assert!(close(score(&analyzer, Method::EpisodeOis), 3.0));
@@ -189,14 +182,7 @@ fn removing_a_state_zeroes_episodes_that_enter_it() {
     let data = hand_dataset();
     let evidence = Evidence::new(&data);
     let remove = |state| {
-        let t = Target::new(
-            &data.machine,
-            &Modification::RemoveState {
-                state,
-                settings: vec![],
-            },
-        )
-        .unwrap();
+        let t = removal(&data.machine, state);
         estimate(&evidence, &t, Likelihood::Exact).unwrap()
     };
     // Remove S1: S0 never leaves. A and C fire into S1 (weight 0); B stays on black twice
@@ -229,14 +215,7 @@ fn a_state_whose_episodes_all_weigh_zero_makes_the_paper_estimates_undefined() {
     let a = floor(&m, &[(White, None), (Black, Some(0)), (Gray, None)]);
     let data = dataset(vec![("r.bin".into(), dump(&m, 1, 1.0, &[a]))]);
     let evidence = Evidence::new(&data);
-    let t = Target::new(
-        &m,
-        &Modification::RemoveState {
-            state: 1,
-            settings: vec![],
-        },
-    )
-    .unwrap();
+    let t = removal(&m, 1);
     let e = estimate(&evidence, &t, Likelihood::Exact).unwrap();
     for method in [Method::Wis, Method::Pwis, Method::Ois] {
         assert_eq!(

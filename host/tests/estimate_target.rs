@@ -15,14 +15,7 @@ const THREE: &str = "--nstates 3 --s0 0 --rwm0 5 --n0 2 --n0x0 0 --c0x0 0 --p0x0
 #[test]
 fn a_removal_renumbers_states_and_drops_transitions_into_the_removed_state() {
     let m = machine(THREE);
-    let t = Target::new(
-        &m,
-        &Modification::RemoveState {
-            state: 1,
-            settings: vec![],
-        },
-    )
-    .unwrap();
+    let t = removal(&m, 1);
     assert_eq!(t.removed, Some(1));
     assert_eq!(t.state_of(0), Some(0));
     assert_eq!(t.state_of(1), None);

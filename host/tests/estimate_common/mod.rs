@@ -6,8 +6,9 @@
 use std::path::Path;
 
 use pfsm_host::episode::{Dataset, DatasetBuilder, LoadError};
+use pfsm_host::estimate::{Modification, Target};
 use pfsm_shared::trace::{encode_run, End, Header, RunRecord, Step, TraceWriter, FORMAT_VERSION};
-use pfsm_shared::{parse, Ground, Machine, Observation};
+use pfsm_shared::{parse, Action, Ground, Machine, Observation, TransitionDistribution};
 
 /// S0 Exploration → S1 on a black floor with β = 0.5; S1 Phototaxis → S0 on white with β = 0.25.
 pub const TWO_STATES: &str = "--nstates 2 --s0 0 --rwm0 5 --n0 1 --n0x0 0 --c0x0 0 --p0x0 0.5 \
@@ -46,6 +47,55 @@ pub fn steps(machine: &Machine, spec: &[(Ground, u8, Option<u8>)]) -> Vec<Step> 
         }
     }
     out
+}
+
+/// `len` steps sampled from `machine` under AutoMoDe's semantics: each step's observation from
+/// `observe`, then its action by inversion of one `uniform` draw in [0, 1).
+pub fn follow<R>(
+    machine: &Machine,
+    len: usize,
+    rng: &mut R,
+    mut observe: impl FnMut(&mut R) -> Observation,
+    mut uniform: impl FnMut(&mut R) -> f64,
+) -> Vec<Step> {
+    let mut out = Vec::with_capacity(len);
+    let (mut state, mut entering) = (0u8, true);
+    for _ in 0..len {
+        let observation = observe(rng);
+        let s = &machine.states()[state as usize];
+        let d = TransitionDistribution::of_state(s, observation, entering);
+        let fired = match d.action_at(uniform(rng)) {
+            Action::Take(k) => Some(k),
+            Action::Stay => None,
+        };
+        debug_assert!(d.probability(fired.map_or(Action::Stay, Action::Take)) > 0.0);
+        out.push(Step {
+            state,
+            entering,
+            observation,
+            fired,
+        });
+        match fired {
+            Some(k) => {
+                state = s.transitions[k as usize].destination;
+                entering = true;
+            }
+            None => entering = false,
+        }
+    }
+    out
+}
+
+/// The target that removes `state` from `machine`, with no parameter set.
+pub fn removal(machine: &Machine, state: u8) -> Target {
+    Target::new(
+        machine,
+        &Modification::RemoveState {
+            state,
+            settings: vec![],
+        },
+    )
+    .unwrap()
 }
 
 /// Floor-only spec: no neighbours.
