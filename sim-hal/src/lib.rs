@@ -14,6 +14,7 @@ mod mission;
 mod model;
 mod neighbourhood;
 mod physics;
+mod reward;
 mod rng;
 mod sensing;
 mod sensors;
@@ -30,6 +31,7 @@ pub use model::{
     ProximityRays, BODY_HEIGHT, PROXIMITY_RANGE, PROXIMITY_RING_RADIUS, RAB_ELEVATION,
 };
 pub use physics::drive;
+pub use reward::RewardDetector;
 pub use sensors::{light_angle_factor, light_response, proximity_response, Packet, SensorReadings};
 pub use swarm::{record, replay, run, Faults, Mode, Recording, RunConfig, RunError, RunOutcome};
 pub use world::{Pose, SimError, World};

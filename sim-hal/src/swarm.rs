@@ -146,6 +146,8 @@ pub struct RobotReport {
     pub dropped_frames: u32,
     /// The robot's bus (zero in direct mode).
     pub bus: BusStats,
+    /// Objects the robot delivered (the world's own count, not read from the trace).
+    pub deliveries: u32,
 }
 
 /// The result of a run.
@@ -311,6 +313,8 @@ pub struct Recording {
     pub steps: Vec<Vec<SensorReadings>>,
     /// The run's score.
     pub score: f64,
+    /// Objects each robot delivered.
+    pub deliveries: Vec<u32>,
 }
 
 /// [`run`], also recording every robot's readings at every step.
@@ -328,6 +332,7 @@ pub fn record(
     };
     let outcome = with_devices(machine, config, run, seed, &mut recorder)?;
     recorder.recording.score = outcome.record.score;
+    recorder.recording.deliveries = outcome.robots.iter().map(|r| r.deliveries).collect();
     Ok((outcome, recorder.recording))
 }
 
@@ -396,6 +401,8 @@ trait Surroundings {
     /// Ends the step.
     fn step(&mut self);
     fn score(&self) -> f64;
+    /// Objects robot `robot` delivered.
+    fn deliveries(&self, robot: usize) -> u32;
 }
 
 impl Surroundings for World {
@@ -419,6 +426,9 @@ impl Surroundings for World {
     }
     fn score(&self) -> f64 {
         World::score(self)
+    }
+    fn deliveries(&self, robot: usize) -> u32 {
+        World::deliveries(self).get(robot).copied().unwrap_or(0)
     }
 }
 
@@ -448,6 +458,9 @@ impl Surroundings for &mut Recorder {
     fn score(&self) -> f64 {
         self.world.score()
     }
+    fn deliveries(&self, robot: usize) -> u32 {
+        self.world.deliveries().get(robot).copied().unwrap_or(0)
+    }
 }
 
 /// A recording played back; wheel commands go nowhere.
@@ -475,6 +488,9 @@ impl Surroundings for Playback<'_> {
     }
     fn score(&self) -> f64 {
         self.recording.score
+    }
+    fn deliveries(&self, robot: usize) -> u32 {
+        self.recording.deliveries.get(robot).copied().unwrap_or(0)
     }
 }
 
@@ -600,6 +616,7 @@ fn simulate<B: Boards, S: Surroundings>(
         queues[r].transmit(&mut sinks[r]);
         reports[r].dropped_frames = loggers[r].dropped_total();
         reports[r].bus = boards[r].stats();
+        reports[r].deliveries = world.deliveries(r);
     }
     Ok(RunOutcome {
         record: RunRecord {

@@ -152,6 +152,8 @@ pub struct World {
     pub(crate) near: Neighbourhood,
     pub(crate) streams: Streams,
     carrying: Vec<bool>,
+    /// Objects each robot delivered: who earned the score, for checking reward detection.
+    deliveries: Vec<u32>,
     score: f64,
     steps_done: u32,
     pub(crate) scratch: Scratch,
@@ -249,6 +251,7 @@ impl World {
                 ),
             },
             carrying: vec![false; n],
+            deliveries: vec![0; n],
             score: 0.0,
             steps_done: 0,
             scratch: Scratch::default(),
@@ -414,11 +417,13 @@ impl World {
     fn update_score(&mut self) {
         match &self.mission.score {
             ScoreRule::Foraging { sources, nest } => {
-                for (p, carrying) in self.pos.iter().zip(self.carrying.iter_mut()) {
+                let robots = self.pos.iter().zip(self.carrying.iter_mut());
+                for ((p, carrying), delivered) in robots.zip(self.deliveries.iter_mut()) {
                     if sources.iter().any(|s| s.contains(*p)) {
                         *carrying = true;
                     } else if *carrying && nest.contains(*p) {
                         self.score += 1.0;
+                        *delivered += 1;
                         *carrying = false;
                     }
                 }
@@ -429,6 +434,11 @@ impl World {
     /// The mission's score so far.
     pub fn score(&self) -> f64 {
         self.score
+    }
+
+    /// Objects delivered by each robot so far (id order); they sum to the score.
+    pub fn deliveries(&self) -> &[u32] {
+        &self.deliveries
     }
 
     /// Steps taken since placement.

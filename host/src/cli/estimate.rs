@@ -8,8 +8,8 @@ use serde_json::{json, Value};
 
 use crate::episode::{self, Dataset};
 use crate::estimate::{
-    estimate, Estimation, Evidence, Likelihood, Modification, NoEstimate, ScoreEstimate, Setting,
-    Target, Unsupported,
+    evaluate, intervals, EstimateInterval, Estimation, Evidence, IntervalSettings, Likelihood,
+    Modification, NoEstimate, Rewards, ScoreEstimate, Setting, Target, Unsupported,
 };
 use crate::ope::{Diagnostics, Estimate, Evaluation};
 
@@ -42,6 +42,32 @@ pub struct EstimateArgs {
     /// How the probability of a logged action is computed.
     #[arg(long, value_enum, default_value_t = Likelihood::Exact)]
     pub likelihood: Likelihood,
+    #[command(flatten)]
+    pub interval: IntervalArgs,
+}
+
+/// How the bootstrap intervals are computed.
+#[derive(Debug, Clone, Copy, clap::Args)]
+pub struct IntervalArgs {
+    /// Bootstrap resamples of the runs for the intervals (0: no intervals).
+    #[arg(long, default_value_t = 1000)]
+    pub resamples: usize,
+    /// Confidence level of the intervals.
+    #[arg(long, default_value_t = 0.95)]
+    pub level: f64,
+    /// Seed of the bootstrap resampling.
+    #[arg(long = "bootstrap-seed", default_value_t = 1)]
+    pub bootstrap_seed: u64,
+}
+
+impl IntervalArgs {
+    pub fn settings(&self) -> Option<IntervalSettings> {
+        (self.resamples > 0).then_some(IntervalSettings {
+            resamples: self.resamples,
+            level: self.level,
+            seed: self.bootstrap_seed,
+        })
+    }
 }
 
 /// Runs `pfsm estimate`; exit code 1 when the target is not supported by the data.
@@ -59,11 +85,22 @@ pub fn run(args: EstimateArgs) -> Result<i32> {
     } else {
         bail!("say what to estimate: --target \"<machine>\", --remove-state R or --set S.T.P=V");
     };
+    if !(args.interval.level > 0.0 && args.interval.level < 1.0) {
+        bail!("--level {} is not between 0 and 1", args.interval.level);
+    }
     let target = Target::new(&data.machine, &modification)?;
     let evidence = Evidence::new(&data);
-    let result = estimate(&evidence, &target, args.likelihood);
+    let e = evaluate(&evidence, &target, args.likelihood);
+    // With one run there is nothing to resample: the intervals say so.
+    let bounds = match args.interval.settings() {
+        Some(settings) => {
+            Some(intervals(&evidence, &target, &e, &settings).map_err(|why| why.to_string()))
+        }
+        None => None,
+    };
     if args.data.json {
         let mut report = data_json(&data);
+        report["rewards"] = rewards_json(&evidence.rewards);
         report["target"] = json!(target.machine.to_string());
         report["removed_state"] = json!(target.removed);
         report["likelihood"] = json!(args.likelihood.name());
@@ -72,22 +109,30 @@ pub fn run(args: EstimateArgs) -> Result<i32> {
             .iter()
             .map(|u| u.to_string())
             .collect::<Vec<_>>());
-        match &result {
-            Ok(e) => {
-                report["supported"] = json!(true);
-                report["estimates"] = Value::Array(e.estimates.iter().map(score_json).collect());
-                report["states"] = states_json(e);
-                report["skipped_states"] = json!(e.skipped_states);
-            }
-            Err(u) => {
-                report["supported"] = json!(false);
-                report["unsupported"] = unsupported_json(u);
-            }
+        report["supported"] = json!(e.support.is_ok());
+        if let Err(u) = &e.support {
+            report["unsupported"] = unsupported_json(u);
         }
+        report["estimates"] = Value::Array(
+            e.estimates
+                .iter()
+                .map(|s| {
+                    let mut v = score_json(s);
+                    add_interval_json(&mut v, s, bounds.as_ref());
+                    v
+                })
+                .collect(),
+        );
+        if let Some(Err(why)) = &bounds {
+            report["intervals_undefined"] = json!(why);
+        }
+        report["states"] = states_json(&e);
+        report["skipped_states"] = json!(e.skipped_states);
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
         let mut out = String::new();
         write_data(&mut out, &data);
+        write_rewards(&mut out, &evidence.rewards);
         let _ = writeln!(out, "target     {}", target.machine);
         if let Some(r) = target.removed {
             let _ = writeln!(out, "           (the behaviour without state {r})");
@@ -96,18 +141,81 @@ pub fn run(args: EstimateArgs) -> Result<i32> {
         for u in &target.unobservable {
             let _ = writeln!(out, "note: {u}");
         }
-        match &result {
-            Ok(e) => write_estimation(&mut out, e),
-            Err(u) => {
-                let _ = writeln!(
-                    out,
-                    "\nno estimate: the target is not supported by the data:\n  {u}"
-                );
-            }
+        if let Err(u) = &e.support {
+            let _ = writeln!(
+                out,
+                "\nthe target is not supported by the data (importance-sampling estimates \
+                 undefined):\n  {u}"
+            );
         }
+        write_estimation(&mut out, &e, bounds.as_ref());
         print!("{out}");
     }
-    Ok(if result.is_ok() { 0 } else { 1 })
+    Ok(if e.support.is_ok() { 0 } else { 1 })
+}
+
+/// The interval of `s`'s estimator, if computed.
+fn interval_of<'a>(
+    s: &ScoreEstimate,
+    bounds: Option<&'a Result<Vec<EstimateInterval>, String>>,
+) -> Option<&'a EstimateInterval> {
+    bounds?.as_ref().ok()?.iter().find(|i| i.method == s.method)
+}
+
+fn add_interval_json(
+    v: &mut Value,
+    s: &ScoreEstimate,
+    bounds: Option<&Result<Vec<EstimateInterval>, String>>,
+) {
+    let Some(i) = interval_of(s, bounds) else {
+        return;
+    };
+    match &i.interval {
+        Ok(b) => {
+            v["interval"] = json!([b.percentile.lower, b.percentile.upper]);
+            v["bca"] = b.bca.map_or(Value::Null, |c| json!([c.lower, c.upper]));
+            v["resamples_defined"] = json!(b.defined);
+        }
+        Err(why) => {
+            v["interval"] = Value::Null;
+            v["interval_undefined"] = json!(why);
+        }
+    }
+}
+
+/// What reward detection found, as JSON.
+pub fn rewards_json(r: &Rewards) -> Value {
+    let (terminal, zero) = r.fallbacks();
+    json!({
+        "detector": format!("{:?}", r.detector).to_lowercase(),
+        "detection_rate": r.detection_rate(),
+        "terminal_fallback_runs": terminal,
+        "zero_score_runs": zero,
+        "runs": r.runs.iter().map(|run| json!({
+            "run": run.run,
+            "score": run.score,
+            "episodes": run.episodes,
+            "events": run.events,
+            "detection_rate": run.detection_rate(),
+            "calibration": run.calibration,
+        })).collect::<Vec<_>>(),
+    })
+}
+
+/// One line on reward detection.
+pub fn write_rewards(out: &mut String, r: &Rewards) {
+    let (terminal, zero) = r.fallbacks();
+    let rate = r
+        .detection_rate()
+        .map_or("undefined (no run scored)".to_string(), |v| {
+            format!("{v:.3}")
+        });
+    let _ = writeln!(
+        out,
+        "rewards    per robot and step from the traces ({:?}): {} events per unit of score; \
+         {terminal} runs without events (terminal F/n), {zero} runs scored 0",
+        r.detector, rate
+    );
 }
 
 /// Reads the dumps, with errors naming the file.
@@ -178,14 +286,26 @@ pub fn data_json(data: &Dataset) -> Value {
     })
 }
 
-fn write_estimation(out: &mut String, e: &Estimation) {
+fn write_estimation(
+    out: &mut String,
+    e: &Estimation,
+    bounds: Option<&Result<Vec<EstimateInterval>, String>>,
+) {
     let _ = writeln!(
         out,
-        "\n{:<15} {:>12} {:>9} {:>8} {:>10}",
-        "estimator", "score", "ESS", "nonzero", "max share"
+        "\n{:<15} {:>12} {:>9} {:>8} {:>10} {:>22}",
+        "estimator", "score", "ESS", "nonzero", "max share", "95% interval"
     );
     for s in &e.estimates {
-        let _ = writeln!(out, "{}", score_line(s));
+        let interval = match interval_of(s, bounds).map(|i| &i.interval) {
+            Some(Ok(b)) => format!("[{:.2}, {:.2}]", b.percentile.lower, b.percentile.upper),
+            Some(Err(_)) | None if bounds.is_some() && s.score.is_ok() => "undefined".into(),
+            _ => "-".into(),
+        };
+        let _ = writeln!(out, "{} {interval:>22}", score_line(s));
+    }
+    if let Some(Err(why)) = bounds {
+        let _ = writeln!(out, "  intervals: undefined: {why}");
     }
     let undefined: Vec<&ScoreEstimate> = e.estimates.iter().filter(|s| s.score.is_err()).collect();
     for s in undefined {

@@ -15,8 +15,9 @@ use crate::estimate::{prune, Evidence, Likelihood, Method};
 pub struct PruneArgs {
     #[command(flatten)]
     pub data: DataArgs,
-    /// The estimator that ranks the removals (the paper found PWIS best for pruning).
-    #[arg(long, value_enum, default_value_t = Method::Pwis)]
+    /// The estimator that ranks the removals (default: the one the reproduction found right
+    /// most often, see docs/estimators.md).
+    #[arg(long, value_enum, default_value_t = Method::BEST)]
     pub estimator: Method,
     /// How the probability of a logged action is computed.
     #[arg(long, value_enum, default_value_t = Likelihood::Exact)]
@@ -42,17 +43,12 @@ pub fn run(args: PruneArgs) -> Result<i32> {
                         "removed_state": r.state,
                         "target": r.target.machine.to_string(),
                     });
-                    match &r.estimation {
-                        Ok(e) => {
-                            v["supported"] = json!(true);
-                            v["estimates"] =
-                                Value::Array(e.estimates.iter().map(score_json).collect());
-                        }
-                        Err(u) => {
-                            v["supported"] = json!(false);
-                            v["unsupported"] = unsupported_json(u);
-                        }
+                    let e = &r.estimation;
+                    v["supported"] = json!(e.support.is_ok());
+                    if let Err(u) = &e.support {
+                        v["unsupported"] = unsupported_json(u);
                     }
+                    v["estimates"] = Value::Array(e.estimates.iter().map(score_json).collect());
                     v
                 })
                 .collect(),
@@ -76,22 +72,10 @@ pub fn run(args: PruneArgs) -> Result<i32> {
         "rank", "removed", "estimator", "score", "ESS", "nonzero", "max share"
     );
     for (rank, r) in removals.iter().enumerate() {
-        match &r.estimation {
-            Ok(e) => {
-                let s = e.get(args.estimator);
-                let _ = writeln!(out, "{:<5} S{:<7} {}", rank + 1, r.state, score_line(s));
-                if let Err(why) = s.score {
-                    let _ = writeln!(out, "{:14} undefined: {why}", "");
-                }
-            }
-            Err(u) => {
-                let _ = writeln!(
-                    out,
-                    "{:<5} S{:<7} not supported by the data: {u}",
-                    rank + 1,
-                    r.state
-                );
-            }
+        let s = r.estimation.get(args.estimator);
+        let _ = writeln!(out, "{:<5} S{:<7} {}", rank + 1, r.state, score_line(s));
+        if let Err(why) = s.score {
+            let _ = writeln!(out, "{:14} undefined: {why}", "");
         }
     }
     print!("{out}");

@@ -5,15 +5,19 @@ use std::fmt::Write as _;
 use anyhow::Result;
 use serde_json::{json, Value};
 
-use super::estimate::{data_json, load, write_data, DataArgs};
-use crate::estimate::{behaviour_values, Evidence};
+use super::estimate::{data_json, load, rewards_json, write_data, write_rewards, DataArgs};
+use crate::estimate::{behaviour_values, prune, Evidence, Likelihood, Method};
 
-/// Per state: episodes visiting it, time share, V_b and V_bp (the paper's Algorithm 1), and how
-/// often each transition fired.
+/// Per state: episodes visiting it, time share, V_b and V_bp (the paper's Algorithm 1), how
+/// often each transition fired, and the estimated score of the machine without it.
 #[derive(Debug, clap::Args)]
 pub struct ValuesArgs {
     #[command(flatten)]
     pub data: DataArgs,
+    /// The estimator of the score without each state (default: the one the reproduction found
+    /// right most often).
+    #[arg(long, value_enum, default_value_t = Method::BEST)]
+    pub estimator: Method,
 }
 
 /// Runs `pfsm values`.
@@ -21,8 +25,17 @@ pub fn run(args: ValuesArgs) -> Result<i32> {
     let data = load(&args.data)?;
     let evidence = Evidence::new(&data);
     let values = behaviour_values(&evidence);
+    let removals = prune(&evidence, Likelihood::Exact, args.estimator);
+    let without = |state: u8| -> Option<f64> {
+        removals
+            .iter()
+            .find(|r| r.state == state)
+            .and_then(|r| r.score(args.estimator))
+    };
     if args.data.json {
         let mut report = data_json(&data);
+        report["rewards"] = rewards_json(&evidence.rewards);
+        report["estimator"] = json!(args.estimator.name());
         report["states"] = Value::Array(
             values
                 .iter()
@@ -35,6 +48,7 @@ pub fn run(args: ValuesArgs) -> Result<i32> {
                         "value": v.value,
                         "proportional_value": v.proportional,
                         "fired": v.fired,
+                        "score_without": without(v.state),
                     })
                 })
                 .collect(),
@@ -44,10 +58,17 @@ pub fn run(args: ValuesArgs) -> Result<i32> {
     }
     let mut out = String::new();
     write_data(&mut out, &data);
+    write_rewards(&mut out, &evidence.rewards);
     let _ = writeln!(
         out,
-        "\n{:<6} {:<15} {:>8} {:>10} {:>10} {:>10}  fired (per transition)",
-        "state", "behaviour", "episodes", "time", "V_b", "V_bp"
+        "\n{:<6} {:<15} {:>8} {:>10} {:>10} {:>10} {:>10}  fired (per transition)",
+        "state",
+        "behaviour",
+        "episodes",
+        "time",
+        "V_b",
+        "V_bp",
+        format!("without:{}", args.estimator.name())
     );
     let option = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.4}"));
     for v in &values {
@@ -60,13 +81,14 @@ pub fn run(args: ValuesArgs) -> Result<i32> {
             .collect();
         let _ = writeln!(
             out,
-            "S{:<5} {:<15} {:>8} {:>9.1}% {:>10} {:>10}  {}",
+            "S{:<5} {:<15} {:>8} {:>9.1}% {:>10} {:>10} {:>10}  {}",
             v.state,
             state.behaviour.name(),
             v.episodes,
             100.0 * v.time_share,
             option(v.value),
             option(v.proportional),
+            option(without(v.state)),
             fired.join(", ")
         );
     }

@@ -6,10 +6,16 @@
 //! over its keys, and a new target only needs ln π and ln b once per key: cost O(keys), not
 //! O(steps).
 
+use std::sync::OnceLock;
+
 use pfsm_shared::trace::Step;
 use pfsm_shared::{Action, Machine, MAX_STATES, MAX_TRANSITIONS};
+use sim_hal::RewardDetector;
 
+use super::decisions::{DecisionData, DecisionEpisode, DecisionStep};
 use super::likelihood::{unsupported_action, Context, Likelihood, Unsupported};
+use super::model::ObservationCounts;
+use super::rewards::{memories, Rewards};
 use super::target::Target;
 use crate::episode::Dataset;
 
@@ -86,12 +92,58 @@ pub struct Evidence {
     pub mean_score: f64,
     pub mean_reward: f64,
     pub mean_robots: f64,
+    /// Every run's score F and size n, in run order (episodes refer to runs by index).
+    pub run_scores: Vec<(f64, u16)>,
+    /// Per episode, the index of its run.
+    pub run_of: Vec<usize>,
+    /// Per-robot, per-step rewards and what their detection found.
+    pub rewards: Rewards,
+    /// The steps as the per-decision estimators read them.
+    pub decisions: DecisionData,
+    /// Observation transitions per behaviour state, for the model.
+    pub observations: ObservationCounts,
+    /// What the model and the doubly robust estimators compute for the behaviour itself, at
+    /// each resolution (target-independent, so computed once).
+    pub(crate) behaviour_terms: [OnceLock<Option<super::beyond::BehaviourTerms>>; 2],
 }
 
 impl Evidence {
     /// Condenses the usable episodes of `data` (as the loader checked them: states and
     /// transitions exist in the machine).
     pub fn new(data: &Dataset) -> Evidence {
+        Evidence::with_detector(data, sim_hal::Mission::foraging().reward_detector())
+    }
+
+    /// [`Evidence::new`] with the reward events of another mission.
+    pub fn with_detector(data: &Dataset, detector: RewardDetector) -> Evidence {
+        let rewards = Rewards::detect(data, detector);
+        let run_index: std::collections::HashMap<u32, usize> = data
+            .runs
+            .iter()
+            .enumerate()
+            .map(|(i, r)| (r.run, i))
+            .collect();
+        let run_of: Vec<usize> = data
+            .episodes
+            .iter()
+            .map(|e| run_index.get(&e.run).copied().unwrap_or(0))
+            .collect();
+        let mut observations =
+            ObservationCounts::new(detector, data.machine.len(), data.runs.len());
+        let total_steps: usize = data.episodes.iter().map(|e| e.steps.len()).sum();
+        let mut decisions = DecisionData {
+            steps: Vec::with_capacity(total_steps),
+            episodes: Vec::with_capacity(data.episodes.len()),
+            runs: data.runs.len(),
+            horizon: data
+                .episodes
+                .iter()
+                .map(|e| e.steps.len())
+                .max()
+                .unwrap_or(0),
+        };
+        let mut memory = Vec::new();
+        let mut age = Vec::new();
         let mut checkpoints: Vec<u32> =
             data.episodes.iter().map(|e| e.steps.len() as u32).collect();
         checkpoints.sort_unstable();
@@ -110,6 +162,11 @@ impl Evidence {
         let mut touched: Vec<u32> = Vec::new();
 
         for (e, episode) in data.episodes.iter().enumerate() {
+            memory.clear();
+            memory.extend(memories(detector, &episode.steps));
+            super::model::age_classes(&episode.steps, &mut age);
+            observations.add(run_of[e], &episode.steps, &memory, &age);
+            let decision_start = decisions.steps.len();
             let mut first_visit = [None; MAX_STATES];
             let mut time_in = [0u32; MAX_STATES];
             let mut fired = [[0u32; MAX_TRANSITIONS]; MAX_STATES];
@@ -150,6 +207,15 @@ impl Evidence {
                         scratch.push(0);
                     }
                     let k = key_ids[key_slot];
+                    decisions.steps.push(DecisionStep {
+                        key: k,
+                        state: step.state,
+                        entering: step.entering,
+                        memory: memory[t as usize],
+                        age: age[t as usize],
+                        observation: step.observation,
+                        action: step.fired.map_or(0, |k| k + 1),
+                    });
                     if scratch[k as usize] == 0 {
                         touched.push(k);
                     }
@@ -167,6 +233,12 @@ impl Evidence {
                     counts: from..counts.len() as u32,
                 });
             }
+            decisions.episodes.push(DecisionEpisode {
+                start: decision_start,
+                len: episode.steps.len(),
+                run: run_of[e],
+                rewards: rewards.episodes[e].clone(),
+            });
             episodes.push(EpisodeSummary {
                 run: episode.run,
                 robot: episode.robot,
@@ -188,6 +260,12 @@ impl Evidence {
             mean_score: data.mean_score(),
             mean_reward: data.mean_reward(),
             mean_robots: data.mean_robots(),
+            run_scores: data.runs.iter().map(|r| (r.score, r.robots)).collect(),
+            run_of,
+            rewards,
+            decisions,
+            observations,
+            behaviour_terms: Default::default(),
         }
     }
 
@@ -215,6 +293,11 @@ impl Evidence {
             }
         }
         Ok(())
+    }
+
+    /// Number of distinct (context, action) keys.
+    pub fn keys_len(&self) -> usize {
+        self.keys.len()
     }
 
     /// ln π and ln b of every key under `target`.
@@ -295,4 +378,11 @@ pub struct KeyProbabilities {
     ln_pi: Vec<f64>,
     ln_b: Vec<f64>,
     ratio: Vec<f64>,
+}
+
+impl KeyProbabilities {
+    /// ln π − ln b of every key (−∞ where π = 0).
+    pub fn log_ratios(&self) -> &[f64] {
+        &self.ratio
+    }
 }

@@ -23,16 +23,25 @@
 //!   exactly for the episodes that return to the removed state after t_s; the steps before t_s,
 //!   including a removed initial state, do not count, as in the paper.
 
+mod beyond;
+mod decisions;
 mod evidence;
+mod interval;
 mod likelihood;
+pub mod model;
 mod paper;
 mod prune;
+pub mod rewards;
 mod target;
 mod values;
 
+pub use beyond::{Beyond, BeyondError};
+pub use decisions::{DecisionData, DecisionEpisode, DecisionStep};
 pub use evidence::{EpisodeSummary, EpisodeWeights, Evidence, KeyProbabilities};
+pub use interval::{intervals, EstimateInterval, IntervalSettings};
 pub use likelihood::{Context, Likelihood, Unsupported};
-pub use paper::{estimate, Estimation, Method, NoEstimate, ScoreEstimate, StateEstimate};
+pub use paper::{estimate, evaluate, Estimation, Method, NoEstimate, ScoreEstimate, StateEstimate};
 pub use prune::{prune, Removal};
+pub use rewards::{Calibration, Rewards, RunRewards};
 pub use target::{Modification, Setting, Target, TargetError, Unobservable};
 pub use values::{behaviour_values, proportional_return, StateValues};

@@ -4,6 +4,7 @@ use std::fmt;
 
 use pfsm_shared::MAX_STATES;
 
+use super::beyond::{beyond, BeyondError};
 use super::evidence::{EpisodeWeights, Evidence};
 use super::likelihood::{Likelihood, Unsupported};
 use super::target::{Target, Unobservable};
@@ -19,8 +20,12 @@ pub enum Method {
     Ois,
     /// The paper's eq. 5: mean over states of v_t / v_b, times Ḡ_T.
     Wis,
-    /// The paper's eq. 6: sum over states of WIS values of proportional returns.
+    /// Eq. 6 with each state's proportional WIS value normalised over every episode (a
+    /// non-visitor adds its whole-episode weight to the denominator and 0 to the numerator):
+    /// the target equal to the behaviour gives naive exactly.
     Pwis,
+    /// The paper's eq. 6 as written: each state averaged over its own visitors only.
+    PwisPaper,
     /// Ordinary importance sampling of whole episodes' per-robot reward.
     EpisodeOis,
     /// Weighted importance sampling of whole episodes.
@@ -29,19 +34,39 @@ pub enum Method {
     EpisodePdis,
     /// Consistent weighted per-decision importance sampling.
     EpisodeCwpdis,
+    /// Per-decision importance sampling of the per-robot, per-step rewards.
+    Pdis,
+    /// Consistent weighted per-decision importance sampling of the per-step rewards.
+    Cwpdis,
+    /// The world model: the target's expected deliveries, calibrated on the behaviour's.
+    Model,
+    /// Doubly robust (Jiang & Li 2016) with the model's values, centred on the behaviour.
+    Dr,
+    /// Weighted doubly robust (Thomas & Brunskill 2016), centred on the behaviour.
+    Wdr,
 }
 
 impl Method {
-    pub const ALL: [Method; 8] = [
+    pub const ALL: [Method; 14] = [
         Method::Naive,
         Method::Ois,
         Method::Wis,
         Method::Pwis,
+        Method::PwisPaper,
         Method::EpisodeOis,
         Method::EpisodeWis,
         Method::EpisodePdis,
         Method::EpisodeCwpdis,
+        Method::Pdis,
+        Method::Cwpdis,
+        Method::Model,
+        Method::Dr,
+        Method::Wdr,
     ];
+
+    /// The estimator `pfsm prune` and `pfsm values` use unless told otherwise: the one the
+    /// reproduction found closest to the truth most often (docs/estimators.md).
+    pub const BEST: Method = Method::Wdr;
 
     /// The name on the command line.
     pub fn name(self) -> &'static str {
@@ -54,6 +79,12 @@ impl Method {
             Method::EpisodeWis => "episode-wis",
             Method::EpisodePdis => "episode-pdis",
             Method::EpisodeCwpdis => "episode-cwpdis",
+            Method::PwisPaper => "pwis-paper",
+            Method::Pdis => "pdis",
+            Method::Cwpdis => "cwpdis",
+            Method::Model => "model",
+            Method::Dr => "dr",
+            Method::Wdr => "wdr",
         }
     }
 }
@@ -77,6 +108,8 @@ pub enum NoEstimate {
     NoVisitedState,
     /// The whole-episode estimate is undefined.
     Episodes(ope::Undefined),
+    /// A per-step, model or doubly robust estimate is undefined.
+    Beyond(BeyondError),
 }
 
 impl fmt::Display for NoEstimate {
@@ -92,6 +125,7 @@ impl fmt::Display for NoEstimate {
                 write!(f, "no target state is visited in the behaviour data")
             }
             NoEstimate::Episodes(reason) => write!(f, "{reason}"),
+            NoEstimate::Beyond(why) => write!(f, "{why}"),
         }
     }
 }
@@ -118,16 +152,21 @@ pub struct StateEstimate {
     /// V_b and V_bp of the behaviour state.
     pub behaviour_value: Option<f64>,
     pub behaviour_proportional: Option<f64>,
-    /// OIS and WIS first-visit values, and WIS of the proportional return.
+    /// OIS and WIS first-visit values, and WIS of the proportional return (normalised over
+    /// every episode, and over the visitors only as in the paper).
     pub ois: Evaluation,
     pub wis: Evaluation,
     pub pwis: Evaluation,
+    pub pwis_paper: Evaluation,
 }
 
 /// Every estimate of one target.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Estimation {
     pub likelihood: Likelihood,
+    /// Whether the data support the target: the importance-sampling estimators need it (they
+    /// are undefined without), the model does not.
+    pub support: Result<(), Unsupported>,
     /// The behaviour state removed, if any.
     pub removed: Option<u8>,
     /// Changes the likelihood cannot see.
@@ -156,7 +195,16 @@ pub fn estimate(
     target: &Target,
     likelihood: Likelihood,
 ) -> Result<Estimation, Unsupported> {
-    evidence.check_support(target)?;
+    let e = evaluate(evidence, target, likelihood);
+    e.support?;
+    Ok(e)
+}
+
+/// Estimates `target` with every method, whether or not the data support it: without
+/// support, the importance-sampling estimates are [`NoEstimate::Unsupported`] and the model's
+/// stands. The per-step, model and doubly robust estimators always use the exact likelihood.
+pub fn evaluate(evidence: &Evidence, target: &Target, likelihood: Likelihood) -> Estimation {
+    let support = evidence.check_support(target);
     let behaviour = behaviour_values(evidence);
     let p = evidence.key_probabilities(target, likelihood);
     let weights = evidence.weights(&p);
@@ -172,7 +220,7 @@ pub fn estimate(
         diagnostics: None,
         weakest_state: None,
     }];
-    for method in [Method::Ois, Method::Wis, Method::Pwis] {
+    for method in [Method::Ois, Method::Wis, Method::Pwis, Method::PwisPaper] {
         estimates.push(per_state(method, &states, evidence.mean_reward, scale));
     }
     let episodes = episode_evaluations(evidence, &weights);
@@ -192,15 +240,43 @@ pub fn estimate(
             weakest_state: None,
         });
     }
-    Ok(Estimation {
+    let exact = if likelihood == Likelihood::Exact {
+        p
+    } else {
+        evidence.key_probabilities(target, Likelihood::Exact)
+    };
+    let more = beyond(evidence, target, &exact);
+    for (method, score) in [
+        (Method::Pdis, more.pdis),
+        (Method::Cwpdis, more.cwpdis),
+        (Method::Model, more.model),
+        (Method::Dr, more.dr),
+        (Method::Wdr, more.wdr),
+    ] {
+        estimates.push(ScoreEstimate {
+            method,
+            score: score.map_err(NoEstimate::Beyond),
+            diagnostics: None,
+            weakest_state: None,
+        });
+    }
+    if let Err(u) = support {
+        for e in &mut estimates {
+            if !matches!(e.method, Method::Naive | Method::Model) {
+                e.score = Err(NoEstimate::Unsupported(u));
+            }
+        }
+    }
+    Estimation {
         likelihood,
+        support,
         removed: target.removed,
         unobservable: target.unobservable.clone(),
         episodes: evidence.episodes.len(),
         states,
         skipped_states,
         estimates,
-    })
+    }
 }
 
 /// First-visit OIS, WIS and proportional WIS values of every visited target state.
@@ -213,14 +289,21 @@ fn state_estimates(
     let mut out = Vec::new();
     let mut first = Vec::with_capacity(evidence.episodes.len());
     let mut proportional = Vec::with_capacity(evidence.episodes.len());
+    let mut everyone = Vec::with_capacity(evidence.episodes.len());
     for j in 0..target.machine.len().min(MAX_STATES) as u8 {
         let Some(s) = target.behaviour_state_of(j) else {
             continue;
         };
         first.clear();
         proportional.clear();
+        everyone.clear();
         for (e, w) in evidence.episodes.iter().zip(weights) {
             let Some(log_weight) = w.from_visit[s as usize] else {
+                // A non-visitor: its whole-episode weight, and no share of time in s.
+                everyone.push(WeightedReturn {
+                    log_weight: w.from_visit[0].unwrap_or(f64::NEG_INFINITY),
+                    ret: 0.0,
+                });
                 continue;
             };
             first.push(WeightedReturn {
@@ -231,6 +314,7 @@ fn state_estimates(
                 log_weight,
                 ret: proportional_return(e.reward, e.time_in[s as usize], e.steps),
             });
+            everyone.push(*proportional.last().expect("just pushed"));
         }
         if first.is_empty() {
             continue;
@@ -244,7 +328,8 @@ fn state_estimates(
             behaviour_proportional: values.proportional,
             ois: ope::ois(&first),
             wis: ope::wis(&first),
-            pwis: ope::wis(&proportional),
+            pwis: ope::wis(&everyone),
+            pwis_paper: ope::wis(&proportional),
         });
     }
     out
@@ -260,8 +345,10 @@ fn per_state(
     let evaluation = |s: &StateEstimate| match method {
         Method::Ois => s.ois,
         Method::Pwis => s.pwis,
+        Method::PwisPaper => s.pwis_paper,
         _ => s.wis,
     };
+    let proportional = matches!(method, Method::Pwis | Method::PwisPaper);
     let weakest = states.iter().min_by(|a, b| {
         let ess = |s: &StateEstimate| evaluation(s).diagnostics.effective_sample_size;
         ess(a).total_cmp(&ess(b))
@@ -287,7 +374,7 @@ fn per_state(
                 return result;
             }
         };
-        if method == Method::Pwis {
+        if proportional {
             sum += value;
         } else {
             let vb = s.behaviour_value.unwrap_or(0.0);
@@ -298,7 +385,7 @@ fn per_state(
             sum += value / vb;
         }
     }
-    let per_robot = if method == Method::Pwis {
+    let per_robot = if proportional {
         sum
     } else {
         sum / states.len() as f64 * mean_reward

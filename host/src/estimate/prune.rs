@@ -1,23 +1,23 @@
 //! State pruning: every machine obtained by removing one state, estimated and ranked.
 
 use super::evidence::Evidence;
-use super::likelihood::{Likelihood, Unsupported};
-use super::paper::{estimate, Estimation, Method};
+use super::likelihood::Likelihood;
+use super::paper::{evaluate, Estimation, Method};
 use super::target::{Modification, Target};
 
-/// One removal and its estimates (or why the data cannot support it).
+/// One removal and its estimates (`estimation.support` says whether the data support it).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Removal {
     /// The behaviour state removed.
     pub state: u8,
     pub target: Target,
-    pub estimation: Result<Estimation, Unsupported>,
+    pub estimation: Estimation,
 }
 
 impl Removal {
     /// The removal's estimated score under `method`, if there is one.
     pub fn score(&self, method: Method) -> Option<f64> {
-        self.estimation.as_ref().ok()?.get(method).score.ok()
+        self.estimation.get(method).score.ok()
     }
 }
 
@@ -33,7 +33,7 @@ pub fn prune(evidence: &Evidence, likelihood: Likelihood, method: Method) -> Vec
             };
             // Removing an existing state of a machine with two or more states cannot fail.
             let target = Target::new(&evidence.behaviour, &modification).ok()?;
-            let estimation = estimate(evidence, &target, likelihood);
+            let estimation = evaluate(evidence, &target, likelihood);
             Some(Removal {
                 state,
                 target,

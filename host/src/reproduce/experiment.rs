@@ -6,42 +6,68 @@ use serde::Serialize;
 use super::modifications::Modified;
 use super::{Progress, Settings};
 use crate::campaign::Campaign;
-use crate::estimate::Evidence;
-use crate::estimate::Likelihood;
-use crate::estimate::Target;
-use crate::estimate::{estimate, Method};
+use crate::estimate::{
+    evaluate, intervals, Evidence, IntervalSettings, Likelihood, Method, Target,
+};
 use crate::stats::mann_whitney;
 
-/// The estimators compared: the paper's three, each WIS/PWIS also with the original analyzer's
-/// likelihood, and OIS.
+/// The estimators compared: the paper's three (PWIS both as the paper writes eq. 6 and
+/// normalised over every episode), WIS/PWIS also with the original analyzer's likelihood, and
+/// the estimators beyond the paper: the model, and the doubly robust DR and WDR.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
 pub enum Estimator {
     Naive,
     Wis,
     Pwis,
+    PwisPaper,
     WisAnalyzer,
     PwisAnalyzer,
     Ois,
+    Model,
+    Dr,
+    Wdr,
 }
 
 impl Estimator {
-    pub const ALL: [Estimator; 6] = [
+    pub const ALL: [Estimator; 10] = [
         Estimator::Naive,
         Estimator::Wis,
         Estimator::Pwis,
+        Estimator::PwisPaper,
+        Estimator::WisAnalyzer,
+        Estimator::PwisAnalyzer,
+        Estimator::Ois,
+        Estimator::Model,
+        Estimator::Dr,
+        Estimator::Wdr,
+    ];
+
+    /// The estimators of the paper (and its analyzer), against which the new ones are tested.
+    pub const PAPER: [Estimator; 7] = [
+        Estimator::Naive,
+        Estimator::Wis,
+        Estimator::Pwis,
+        Estimator::PwisPaper,
         Estimator::WisAnalyzer,
         Estimator::PwisAnalyzer,
         Estimator::Ois,
     ];
+
+    /// The estimators beyond the paper.
+    pub const NEW: [Estimator; 3] = [Estimator::Model, Estimator::Dr, Estimator::Wdr];
 
     pub fn name(self) -> &'static str {
         match self {
             Estimator::Naive => "Naive",
             Estimator::Wis => "WIS",
             Estimator::Pwis => "PWIS",
+            Estimator::PwisPaper => "PWIS-paper",
             Estimator::WisAnalyzer => "WIS-analyzer",
             Estimator::PwisAnalyzer => "PWIS-analyzer",
             Estimator::Ois => "OIS",
+            Estimator::Model => "Model",
+            Estimator::Dr => "DR",
+            Estimator::Wdr => "WDR",
         }
     }
 
@@ -50,9 +76,13 @@ impl Estimator {
             Estimator::Naive => (Method::Naive, Likelihood::Exact),
             Estimator::Wis => (Method::Wis, Likelihood::Exact),
             Estimator::Pwis => (Method::Pwis, Likelihood::Exact),
+            Estimator::PwisPaper => (Method::PwisPaper, Likelihood::Exact),
             Estimator::WisAnalyzer => (Method::Wis, Likelihood::Analyzer),
-            Estimator::PwisAnalyzer => (Method::Pwis, Likelihood::Analyzer),
+            Estimator::PwisAnalyzer => (Method::PwisPaper, Likelihood::Analyzer),
             Estimator::Ois => (Method::Ois, Likelihood::Exact),
+            Estimator::Model => (Method::Model, Likelihood::Exact),
+            Estimator::Dr => (Method::Dr, Likelihood::Exact),
+            Estimator::Wdr => (Method::Wdr, Likelihood::Exact),
         }
     }
 }
@@ -65,10 +95,18 @@ pub struct Estimated {
     pub score: Result<f64, String>,
     /// Kish effective sample size of the weakest weights behind it.
     pub effective_sample_size: Option<f64>,
+    /// Percentile bootstrap interval over the behaviour runs, where there is one.
+    pub interval: Option<(f64, f64)>,
 }
 
-/// Every estimator on one modified machine.
-pub fn estimates(evidence: &Evidence, modified: &Modified) -> Vec<Estimated> {
+/// Every estimator on one modified machine, with bootstrap intervals (`resamples` of the
+/// behaviour runs; 0 for none).
+pub fn estimates(
+    evidence: &Evidence,
+    modified: &Modified,
+    resamples: usize,
+    seed: u64,
+) -> Vec<Estimated> {
     let target = match Target::new(&evidence.behaviour, &modified.modification) {
         Ok(t) => t,
         Err(e) => {
@@ -79,12 +117,23 @@ pub fn estimates(evidence: &Evidence, modified: &Modified) -> Vec<Estimated> {
                     estimator,
                     score: Err(why.clone()),
                     effective_sample_size: None,
+                    interval: None,
                 })
                 .collect();
         }
     };
-    let exact = estimate(evidence, &target, Likelihood::Exact);
-    let analyzer = estimate(evidence, &target, Likelihood::Analyzer);
+    let exact = evaluate(evidence, &target, Likelihood::Exact);
+    let analyzer = evaluate(evidence, &target, Likelihood::Analyzer);
+    let bounds = (resamples > 0)
+        .then(|| {
+            let settings = IntervalSettings {
+                resamples,
+                level: 0.95,
+                seed,
+            };
+            intervals(evidence, &target, &exact, &settings).ok()
+        })
+        .flatten();
     Estimator::ALL
         .iter()
         .map(|&estimator| {
@@ -94,24 +143,21 @@ pub fn estimates(evidence: &Evidence, modified: &Modified) -> Vec<Estimated> {
             } else {
                 &analyzer
             };
-            match run {
-                Ok(estimation) => {
-                    let e = estimation.get(method);
-                    Estimated {
-                        estimator,
-                        score: e.score.map_err(|why| why.to_string()),
-                        effective_sample_size: e.diagnostics.map(|d| d.effective_sample_size),
-                    }
-                }
-                Err(unsupported) => Estimated {
-                    estimator,
-                    score: if method == Method::Naive {
-                        Ok(evidence.mean_score)
-                    } else {
-                        Err(format!("not supported by the data: {unsupported}"))
-                    },
-                    effective_sample_size: None,
-                },
+            let e = run.get(method);
+            let interval = if likelihood == Likelihood::Exact {
+                bounds
+                    .as_ref()
+                    .and_then(|b| b.iter().find(|i| i.method == method))
+                    .and_then(|i| i.interval.as_ref().ok())
+                    .map(|b| (b.percentile.lower, b.percentile.upper))
+            } else {
+                None
+            };
+            Estimated {
+                estimator,
+                score: e.score.map_err(|why| why.to_string()),
+                effective_sample_size: e.diagnostics.map(|d| d.effective_sample_size),
+                interval,
             }
         })
         .collect()

@@ -47,6 +47,8 @@ pub struct Settings {
     pub alpha: f64,
     /// Runs of every modified machine that measure its true score.
     pub truth_runs: u32,
+    /// Bootstrap resamples of the behaviour runs for each estimate's interval.
+    pub interval_resamples: usize,
     pub robots: usize,
     /// Control steps per run (10 per second).
     pub steps: u32,
@@ -72,6 +74,7 @@ impl Settings {
             screening_runs: 5,
             alpha: 0.05,
             truth_runs: 100,
+            interval_resamples: 200,
             robots: 20,
             steps: 1200,
             jobs: 0,
@@ -87,6 +90,7 @@ impl Settings {
             machines: 4,
             min_runs: 5,
             truth_runs: 10,
+            interval_resamples: 50,
             robots: 10,
             steps: 300,
             ..Settings::full(out, seed)
@@ -110,6 +114,7 @@ impl Settings {
             screening: base.wrapping_add(2 << 40),
             truth: base.wrapping_add(3 << 40),
             variation: base.wrapping_add(4 << 40),
+            interval: base.wrapping_add(5 << 40),
         }
     }
 }
@@ -127,6 +132,8 @@ pub struct Seeds {
     pub truth: u64,
     /// Seed of the generator choosing new parameter values.
     pub variation: u64,
+    /// Seed of the bootstrap of case i: `interval + i`.
+    pub interval: u64,
 }
 
 /// Progress of a long stage, for a progress bar.
@@ -214,7 +221,12 @@ pub fn run(
                 seeds.variation,
             ));
         for m in modified {
-            let estimates = experiment::estimates(&evidence, &m);
+            let estimates = experiment::estimates(
+                &evidence,
+                &m,
+                settings.interval_resamples,
+                seeds.interval.wrapping_add(cases.len() as u64),
+            );
             cases.push(Case::new(m, estimates));
         }
         progress.tick();
@@ -252,6 +264,18 @@ pub fn run(
     for (&i, scores) in compared.iter().zip(&truths) {
         cases[i].set_truth(scores);
     }
+    // The unmodified machines on fresh runs, with the truth runs' seeds.
+    let subject_truths = experiment::simulate(
+        subjects.iter().map(|s| s.machine.clone()).collect(),
+        settings.truth_runs,
+        seeds.truth,
+        settings,
+        "fresh runs of the studied machines",
+        progress,
+    )?
+    .iter()
+    .map(|scores| crate::campaign::summarise(scores))
+    .collect();
 
     // 5–6. Comparison and outputs.
     let experiments = [Kind::Pruning, Kind::Variation]
@@ -268,6 +292,7 @@ pub fn run(
         screening_runs: settings.screening_runs,
         alpha: settings.alpha,
         subjects,
+        subject_truths,
         cases,
         experiments,
         seconds: start.elapsed().as_secs_f64(),

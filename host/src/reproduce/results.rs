@@ -4,8 +4,11 @@
 //! machine, its median and mean, and a Friedman test over the modified machines (blocks) with
 //! the estimators as treatments, ranking smaller errors first. An estimator may have no estimate
 //! (the data do not support the target, e.g. every robot visited a removed state), so the
-//! comparison is made twice: over the machines every estimator estimated, and over all of them
-//! with the naive estimate standing in for a missing one.
+//! comparison is made three ways: over the machines every estimator estimated; over all of them
+//! with the naive estimate standing in for a missing one; and over all of them with the paper's
+//! convention, a missing estimate counting as 0. Per estimator also: how often its 95% bootstrap
+//! interval holds the truth, and the Spearman correlation between its estimates and the truths
+//! over each machine's modifications.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -18,7 +21,7 @@ use super::modifications::{Kind, Modified};
 use super::subjects::Subject;
 use crate::campaign::{summarise, Summary};
 use crate::report::{BoxPlot, Group, Panel};
-use crate::stats::friedman;
+use crate::stats::{friedman, spearman};
 
 /// One modified machine: how it was screened, its truth, the estimates and their errors.
 #[derive(Clone, Debug, Serialize)]
@@ -33,6 +36,8 @@ pub struct Case {
     /// Normalized squared error of each estimator, in [`Estimator::ALL`] order (`None`: no
     /// estimate, or no truth).
     pub errors: Vec<Option<f64>>,
+    /// Whether each estimator's interval holds the true mean (`None`: no interval or truth).
+    pub covered: Vec<Option<bool>>,
 }
 
 impl Case {
@@ -42,6 +47,7 @@ impl Case {
             screening: None,
             truth: None,
             errors: vec![None; estimates.len()],
+            covered: vec![None; estimates.len()],
             estimates,
         }
     }
@@ -57,6 +63,14 @@ impl Case {
                     .as_ref()
                     .ok()
                     .map(|&p| normalized_squared_error(truth.mean, p))
+            })
+            .collect();
+        self.covered = self
+            .estimates
+            .iter()
+            .map(|e| {
+                e.interval
+                    .map(|(lo, hi)| lo <= truth.mean && truth.mean <= hi)
             })
             .collect();
         self.truth = Some(truth);
@@ -101,10 +115,11 @@ pub struct Comparison {
     pub friedman: Option<FriedmanResult>,
 }
 
-/// One experiment's comparison of the estimators, two ways: `strict` keeps only the modified
+/// One experiment's comparison of the estimators, three ways: `strict` keeps only the modified
 /// machines every estimator estimated; `fallback` keeps them all, an estimator without an
 /// estimate (no support in the data) being charged the naive estimate's error — what a designer
-/// who falls back on "nothing changes" would get.
+/// who falls back on "nothing changes" would get; `paper` keeps them all with a missing
+/// estimate counting as 0, as the paper's analyzer does.
 #[derive(Clone, Debug, Serialize)]
 pub struct ExperimentResult {
     pub kind: Kind,
@@ -114,6 +129,14 @@ pub struct ExperimentResult {
     pub studied: usize,
     pub strict: Comparison,
     pub fallback: Comparison,
+    pub paper: Comparison,
+    /// Per estimator ([`Estimator::ALL`] order): machines with an interval, and the share of
+    /// them whose interval holds the truth.
+    pub coverage: Vec<(usize, Option<f64>)>,
+    /// Per estimator: the mean over machines of the Spearman correlation between its estimates
+    /// and the truths of the machine's modifications (machines with at least 3 estimated
+    /// modifications whose truths differ), and how many machines that is.
+    pub spearman: Vec<(usize, Option<f64>)>,
 }
 
 /// Rows and Friedman test over `blocks` (one error per estimator each); `defined` counts each
@@ -172,6 +195,47 @@ pub fn experiment(kind: Kind, cases: &[Case]) -> ExperimentResult {
             Some(c.errors.iter().map(|e| e.unwrap_or(naive)).collect())
         })
         .collect();
+    let paper: Vec<Vec<f64>> = studied
+        .iter()
+        .filter_map(|c| {
+            let truth = c.truth?.mean;
+            let zero = normalized_squared_error(truth, 0.0);
+            Some(c.errors.iter().map(|e| e.unwrap_or(zero)).collect())
+        })
+        .collect();
+    let coverage = (0..Estimator::ALL.len())
+        .map(|i| {
+            let held: Vec<bool> = studied.iter().filter_map(|c| c.covered[i]).collect();
+            let n = held.len();
+            (
+                n,
+                (n > 0).then(|| held.iter().filter(|&&h| h).count() as f64 / n as f64),
+            )
+        })
+        .collect();
+    let subjects: std::collections::BTreeSet<usize> =
+        studied.iter().map(|c| c.modified.subject).collect();
+    let spearman_rows = (0..Estimator::ALL.len())
+        .map(|i| {
+            let rhos: Vec<f64> = subjects
+                .iter()
+                .filter_map(|&subject| {
+                    let pairs: Vec<(f64, f64)> = studied
+                        .iter()
+                        .filter(|c| c.modified.subject == subject)
+                        .filter_map(|c| Some((*c.estimates[i].score.as_ref().ok()?, c.truth?.mean)))
+                        .collect();
+                    if pairs.len() < 3 {
+                        return None;
+                    }
+                    let (x, y): (Vec<f64>, Vec<f64>) = pairs.into_iter().unzip();
+                    spearman(&x, &y)
+                })
+                .collect();
+            let n = rhos.len();
+            (n, (n > 0).then(|| rhos.iter().sum::<f64>() / n as f64))
+        })
+        .collect();
     ExperimentResult {
         kind,
         generated: of_kind.len(),
@@ -179,6 +243,9 @@ pub fn experiment(kind: Kind, cases: &[Case]) -> ExperimentResult {
         // In the strict view every estimator estimated every block.
         strict: compare(&strict, &vec![strict.len(); Estimator::ALL.len()]),
         fallback: compare(&fallback, &defined),
+        paper: compare(&paper, &defined),
+        coverage,
+        spearman: spearman_rows,
     }
 }
 
@@ -194,6 +261,9 @@ pub struct Report {
     pub screening_runs: u32,
     pub alpha: f64,
     pub subjects: Vec<Subject>,
+    /// The truth of each unmodified studied machine, from fresh runs (its own behaviour runs
+    /// are the racing survivors' and may be optimistic).
+    pub subject_truths: Vec<Summary>,
     pub cases: Vec<Case>,
     pub experiments: Vec<ExperimentResult>,
     pub seconds: f64,
@@ -225,6 +295,10 @@ impl Report {
                     &e.fallback,
                 ),
                 ("Machines every estimator estimated", &e.strict),
+                (
+                    "All compared machines, the paper's convention (no estimate → 0)",
+                    &e.paper,
+                ),
             ] {
                 let _ = writeln!(s, "{title}:\n");
                 let _ = writeln!(
@@ -267,6 +341,47 @@ impl Report {
                     }
                 }
             }
+            let _ = writeln!(
+                s,
+                "Intervals (95% percentile bootstrap over the behaviour runs) and rank \
+                 correlation with the truth over each machine's modifications:\n"
+            );
+            let _ = writeln!(
+                s,
+                "| estimator | intervals | coverage of the truth | machines | mean Spearman ρ |"
+            );
+            let _ = writeln!(s, "|---|---|---|---|---|");
+            for (i, est) in Estimator::ALL.iter().enumerate() {
+                let (n, cov) = e.coverage[i];
+                let (m, rho) = e.spearman[i];
+                let _ = writeln!(
+                    s,
+                    "| {} | {n} | {} | {m} | {} |",
+                    est.name(),
+                    cov.map(|c| format!("{:.1}%", 100.0 * c))
+                        .unwrap_or_else(|| "–".into()),
+                    rho.map(|r| format!("{r:.3}")).unwrap_or_else(|| "–".into())
+                );
+            }
+            s.push('\n');
+        }
+        if !self.subject_truths.is_empty() {
+            let _ = writeln!(
+                s,
+                "### The studied machines: behaviour runs and fresh runs\n\n| machine | behaviour runs | their mean | fresh runs | fresh mean |\n|---|---|---|---|---|"
+            );
+            for (sub, t) in self.subjects.iter().zip(&self.subject_truths) {
+                let _ = writeln!(
+                    s,
+                    "| {} | {} | {:.2} | {} | {:.2} |",
+                    sub.index,
+                    sub.scores.len(),
+                    sub.mean_score(),
+                    t.runs,
+                    t.mean
+                );
+            }
+            s.push('\n');
         }
         s
     }
@@ -303,6 +418,10 @@ impl Report {
             for (view, c) in [
                 ("all machines, naive where no estimate", &e.fallback),
                 ("machines every estimator estimated", &e.strict),
+                (
+                    "all machines, 0 where no estimate (the paper's convention)",
+                    &e.paper,
+                ),
             ] {
                 let Some(f) = &c.friedman else {
                     let _ = writeln!(s, "  {view}: too few machines for a Friedman test.");
@@ -366,6 +485,73 @@ impl Report {
             }
             s.push('\n');
         }
+        s.push_str(&self.advice());
+        s
+    }
+
+    /// Which estimator a designer should trust, from this run's numbers: per experiment, the
+    /// estimator with the best mean rank over all compared machines (naive standing in where an
+    /// estimator has none), its median error against naive's and its intervals' coverage.
+    fn advice(&self) -> String {
+        let mut s = String::from("Which estimator to trust:\n");
+        let mut winners = Vec::new();
+        for e in &self.experiments {
+            let c = &e.fallback;
+            let Some(best) = c
+                .rows
+                .iter()
+                .filter(|r| r.mean_rank.is_some())
+                .min_by(|a, b| a.mean_rank.unwrap().total_cmp(&b.mean_rank.unwrap()))
+            else {
+                let _ = writeln!(s, "  {}: too few machines to say.", e.kind.title());
+                continue;
+            };
+            let i = Estimator::ALL
+                .iter()
+                .position(|&x| x == best.estimator)
+                .unwrap_or(0);
+            let naive = &c.rows[0];
+            let (n, cov) = e.coverage[i];
+            let (_, rho) = e.spearman[i];
+            let significant = c.friedman.as_ref().map(|f| f.p_value);
+            let _ = writeln!(
+                s,
+                "  {}: {} — best mean rank {:.2} (naive {:.2}), median normalized SE {} vs naive's {}, \
+                 estimates {} of {} machines, its 95% interval held the truth in {} of {} cases ({}), \
+                 mean Spearman ρ {}; Friedman p = {}.",
+                e.kind.title(),
+                best.estimator.name(),
+                best.mean_rank.unwrap_or(f64::NAN),
+                naive.mean_rank.unwrap_or(f64::NAN),
+                number(best.median_error),
+                number(naive.median_error),
+                best.defined,
+                e.studied,
+                cov.map(|c| (c * n as f64).round() as usize).unwrap_or(0),
+                n,
+                cov.map(|c| format!("{:.0}%", 100.0 * c)).unwrap_or_else(|| "–".into()),
+                rho.map(|r| format!("{r:.2}")).unwrap_or_else(|| "–".into()),
+                significant.map(|p| format!("{p:.2e}")).unwrap_or_else(|| "–".into())
+            );
+            winners.push(best.estimator);
+        }
+        if let Some(first) = winners.first() {
+            if winners.iter().all(|w| w == first) {
+                let _ = writeln!(
+                    s,
+                    "  Trust {} in both experiments on these numbers; where its interval is wide, \
+                     simulate before deciding.",
+                    first.name()
+                );
+            } else {
+                let names: Vec<&str> = winners.iter().map(|w| w.name()).collect();
+                let _ = writeln!(
+                    s,
+                    "  The best estimator depends on the change: {} (in experiment order).",
+                    names.join(", then ")
+                );
+            }
+        }
         s
     }
 
@@ -416,7 +602,7 @@ impl Report {
         let mut s =
             String::from("subject,experiment,modification,kept,screening_p,truth_mean,truth_sd");
         for e in Estimator::ALL {
-            let _ = write!(s, ",{0},{0}_error,{0}_ess", e.name());
+            let _ = write!(s, ",{0},{0}_error,{0}_ess,{0}_lo,{0}_hi", e.name());
         }
         s.push_str(",machine\n");
         for c in &self.cases {
@@ -440,7 +626,7 @@ impl Report {
             for (est, err) in c.estimates.iter().zip(&c.errors) {
                 let _ = write!(
                     s,
-                    ",{},{},{}",
+                    ",{},{},{},{},{}",
                     est.score
                         .as_ref()
                         .map(|x| x.to_string())
@@ -448,7 +634,9 @@ impl Report {
                     err.map(|x| x.to_string()).unwrap_or_default(),
                     est.effective_sample_size
                         .map(|x| x.to_string())
-                        .unwrap_or_default()
+                        .unwrap_or_default(),
+                    est.interval.map(|i| i.0.to_string()).unwrap_or_default(),
+                    est.interval.map(|i| i.1.to_string()).unwrap_or_default()
                 );
             }
             let _ = writeln!(s, ",\"{}\"", m.machine);

@@ -135,6 +135,89 @@ where
     })
 }
 
+/// Bootstraps `k` statistics at once over `groups` groups: every statistic sees the same
+/// resamples (so their intervals are comparable) and the resampling is done once. Resamples
+/// are drawn in order from the seed and evaluated in parallel, so the result does not depend on
+/// the number of threads.
+///
+/// `statistic` receives the group indices of a sample and fills `out` (length `k`) with each
+/// statistic's value, `None` where it is undefined on that sample. The result holds one entry
+/// per statistic; a statistic undefined on the whole sample gets
+/// [`BootstrapError::UndefinedEstimate`].
+pub fn bootstrap_many<F>(
+    groups: usize,
+    k: usize,
+    statistic: F,
+    config: &Bootstrap,
+) -> Result<Vec<Result<BootstrapIntervals, BootstrapError>>, BootstrapError>
+where
+    F: Fn(&[usize], &mut [Option<f64>]) + Sync,
+{
+    use rayon::prelude::*;
+
+    if groups < 2 {
+        return Err(BootstrapError::TooFewGroups(groups));
+    }
+    if config.resamples == 0 {
+        return Err(BootstrapError::NoResamples);
+    }
+    if check_level(config.level).is_err() {
+        return Err(BootstrapError::Level(config.level));
+    }
+    let evaluate = |sample: &[usize]| {
+        let mut out = vec![None; k];
+        statistic(sample, &mut out);
+        out
+    };
+    let all: Vec<usize> = (0..groups).collect();
+    let estimates = evaluate(&all);
+
+    let mut rng = Pcg64::seed_from_u64(config.seed);
+    let samples: Vec<Vec<usize>> = (0..config.resamples)
+        .map(|_| {
+            (0..groups)
+                .map(|_| uniform_below(&mut rng, groups))
+                .collect()
+        })
+        .collect();
+    let jackknife_samples: Vec<Vec<usize>> = (0..groups)
+        .map(|left_out| (0..groups).filter(|&g| g != left_out).collect())
+        .collect();
+    let resampled: Vec<Vec<Option<f64>>> = samples.par_iter().map(|s| evaluate(s)).collect();
+    let jackknifed: Vec<Vec<Option<f64>>> =
+        jackknife_samples.par_iter().map(|s| evaluate(s)).collect();
+    let column = |rows: &[Vec<Option<f64>>], i: usize| -> Vec<f64> {
+        rows.iter()
+            .filter_map(|row| row[i].filter(|v| v.is_finite()))
+            .collect()
+    };
+    let alpha = (1.0 - config.level) / 2.0;
+    Ok((0..k)
+        .map(|i| {
+            let estimate = estimates[i]
+                .filter(|v| v.is_finite())
+                .ok_or(BootstrapError::UndefinedEstimate)?;
+            let mut values = column(&resampled, i);
+            if values.is_empty() {
+                return Err(BootstrapError::NoDefinedResample);
+            }
+            values.sort_by(f64::total_cmp);
+            let percentile = Interval {
+                lower: quantile(&values, alpha),
+                upper: quantile(&values, 1.0 - alpha),
+            };
+            let jackknife = column(&jackknifed, i);
+            Ok(BootstrapIntervals {
+                estimate,
+                percentile,
+                bca: bca_interval(&values, estimate, &jackknife, alpha),
+                defined: values.len(),
+                resamples: config.resamples,
+            })
+        })
+        .collect())
+}
+
 /// BCa: percentile interval at levels Φ(z₀ + (z₀ + z)/(1 − a(z₀ + z))) for z = z_α, z_{1−α},
 /// with bias correction z₀ from the share of resamples below the estimate and acceleration a
 /// from the jackknife skewness.

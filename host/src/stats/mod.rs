@@ -3,6 +3,7 @@
 //! their p-values need.
 
 pub mod bootstrap;
+pub mod correlation;
 pub mod friedman;
 pub mod interval;
 pub mod quantile;
@@ -11,7 +12,8 @@ pub mod special;
 pub mod table;
 pub mod two_sample;
 
-pub use bootstrap::{bootstrap, Bootstrap, BootstrapError, BootstrapIntervals};
+pub use bootstrap::{bootstrap, bootstrap_many, Bootstrap, BootstrapError, BootstrapIntervals};
+pub use correlation::spearman;
 pub use friedman::{
     friedman, nemenyi_critical_difference, nemenyi_q, FTest, Friedman, FriedmanError,
 };

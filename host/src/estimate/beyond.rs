@@ -1,0 +1,337 @@
+//! The estimators beyond the paper, on per-robot, per-step rewards: PDIS and CWPDIS, the model
+//! estimate, and the doubly robust DR and WDR (the paper's future work: Jiang & Li 2016, Thomas
+//! & Brunskill 2016).
+//!
+//! Two choices make them agree with "nothing changes" when nothing changes (the identity
+//! property: the target equal to the behaviour gives the naive estimate exactly):
+//! - **Model**, calibrated: the model's expected deliveries of the target relative to its
+//!   expected deliveries of the behaviour, times the behaviour's measured score:
+//!   F̂(π) = F̄ · v̂(π) / v̂(b). The model's systematic error largely cancels in the ratio.
+//!   Where v̂(b) = 0 (the model sees no delivery for the behaviour), v̂(π) is scaled by the
+//!   measured score per detected event instead.
+//! - **DR and WDR**, centred: F̄ + n̄ · (DR(π) − DR(b)). DR(b) − F̄/n̄ has expectation 0 under the
+//!   behaviour whatever the model, so the centred form is unbiased wherever DR is, and the noise
+//!   of the behaviour's own actions, which DR(π) and DR(b) share, cancels.
+
+use super::decisions::{ControlVariates, DecisionEstimates, DecisionSums};
+use super::evidence::{Evidence, KeyProbabilities};
+use super::model::{ModelError, ObservationModel, Plan, Resolution, Values};
+use super::target::Target;
+
+/// What the model and DR compute for the behaviour machine itself (the reference of the
+/// calibrated and centred forms), at one resolution.
+#[derive(Clone, Debug)]
+pub struct BehaviourTerms {
+    pub model: ObservationModel,
+    /// v̂(b): the model's expected reward events per robot.
+    pub events: f64,
+    /// Reward units per model event (the calibration).
+    pub scale: f64,
+    /// The per-decision sums of the behaviour, with its own control variates.
+    pub sums: DecisionSums,
+}
+
+impl PartialEq for BehaviourTerms {
+    fn eq(&self, other: &Self) -> bool {
+        self.events == other.events && self.scale == other.scale && self.sums == other.sums
+    }
+}
+
+/// The per-decision, model and doubly robust estimates of one target, as swarm scores.
+#[derive(Clone, Debug)]
+pub struct Beyond {
+    pub pdis: Result<f64, BeyondError>,
+    pub cwpdis: Result<f64, BeyondError>,
+    pub model: Result<f64, BeyondError>,
+    pub dr: Result<f64, BeyondError>,
+    pub wdr: Result<f64, BeyondError>,
+    /// What the bootstrap needs to recompute them on resamples of the runs.
+    pub(crate) parts: Option<Parts>,
+}
+
+/// What a resample recomputes.
+#[derive(Clone, Debug)]
+pub(crate) struct Parts {
+    pub resolution: Resolution,
+    pub target_sums: DecisionSums,
+    /// The target's plan, when the model can follow it.
+    pub plan: Option<Plan>,
+}
+
+/// Why one of these estimators gives no number.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum BeyondError {
+    Model(ModelError),
+    /// Weights beyond the floating-point range, or no weight anywhere.
+    Numeric,
+}
+
+impl std::fmt::Display for BeyondError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            BeyondError::Model(e) => write!(f, "{e}"),
+            BeyondError::Numeric => write!(
+                f,
+                "the importance weights leave the floating-point range (or none is left)"
+            ),
+        }
+    }
+}
+
+/// Per run, Σ V^{L_e}(x₀ᵉ) over its episodes, x₀ the target's initial state entering.
+fn initial_values(
+    evidence: &Evidence,
+    model: &ObservationModel,
+    plan: &Plan,
+    values: &Values,
+) -> Vec<f64> {
+    let d = &evidence.decisions;
+    let mut per_run = vec![0.0; d.runs];
+    for e in &d.episodes {
+        let Some(step) = d.steps.get(e.start) else {
+            continue;
+        };
+        let o = model.resolution.index(step.observation);
+        let x = plan.index(plan.initial(), true, o, plan.context(step.age, step.memory));
+        let tau = e.len.min(values.horizon);
+        per_run[e.run] += values.at(tau)[x];
+    }
+    per_run
+}
+
+fn episodes_in(evidence: &Evidence, runs: &[usize]) -> f64 {
+    let mut per_run = vec![0.0; evidence.decisions.runs];
+    for e in &evidence.decisions.episodes {
+        per_run[e.run] += 1.0;
+    }
+    runs.iter().map(|&r| per_run[r]).sum()
+}
+
+fn uniform_lengths(evidence: &Evidence) -> bool {
+    let d = &evidence.decisions;
+    d.episodes.iter().all(|e| e.len == d.horizon)
+}
+
+/// The behaviour's terms at `resolution` (computed once per evidence and resolution).
+pub(crate) fn behaviour_terms(
+    evidence: &Evidence,
+    resolution: Resolution,
+) -> Option<&BehaviourTerms> {
+    let slot = usize::from(resolution.reads_neighbours);
+    evidence.behaviour_terms[slot]
+        .get_or_init(|| {
+            let all: Vec<usize> = (0..evidence.decisions.runs).collect();
+            let model = evidence.observations.fit(&all, resolution);
+            let identity = Target::identity(&evidence.behaviour);
+            let plan = Plan::new(&identity, &model, &evidence.observations.executed).ok()?;
+            let values = model.values(&plan, evidence.decisions.horizon, true);
+            let n = episodes_in(evidence, &all);
+            if n == 0.0 {
+                return None;
+            }
+            let events = initial_values(evidence, &model, &plan, &values)
+                .iter()
+                .sum::<f64>()
+                / n;
+            let scale = calibration(evidence, events);
+            let zero = vec![0.0; evidence.keys_len()];
+            let control = ControlVariates {
+                model: &model,
+                plan: &plan,
+                values: &values,
+                machine: &identity.machine,
+                scale,
+            };
+            let sums = evidence.decisions.sums(&identity, &zero, Some(&control));
+            Some(BehaviourTerms {
+                model,
+                events,
+                scale,
+                sums,
+            })
+        })
+        .as_ref()
+}
+
+/// Reward units per model event: the measured per-robot score over the model's events for
+/// the behaviour, else the measured score per detected event (1 without any).
+fn calibration(evidence: &Evidence, events: f64) -> f64 {
+    let per_robot = evidence.mean_score / evidence.mean_robots;
+    if events > 0.0 {
+        per_robot / events
+    } else {
+        let detected: f64 = evidence.rewards.runs.iter().map(|r| r.events).sum();
+        let score: f64 = evidence.rewards.runs.iter().map(|r| r.score).sum();
+        if detected > 0.0 {
+            score / detected
+        } else {
+            1.0
+        }
+    }
+}
+
+/// Every estimate beyond the paper for `target`.
+pub fn beyond(evidence: &Evidence, target: &Target, p: &KeyProbabilities) -> Beyond {
+    let n_bar = evidence.mean_robots;
+    let naive = evidence.mean_score;
+    let resolution = Resolution::for_machines(&evidence.behaviour, &target.machine);
+    let Some(reference) = behaviour_terms(evidence, resolution) else {
+        let why = Err(BeyondError::Numeric);
+        return Beyond {
+            pdis: why,
+            cwpdis: why,
+            model: why,
+            dr: why,
+            wdr: why,
+            parts: None,
+        };
+    };
+    if !evidence.rewards.detector.observable() {
+        let sums = evidence.decisions.sums(target, p.log_ratios(), None);
+        let e = sums.estimates(&(0..sums.runs()).collect::<Vec<_>>());
+        let why = Err(BeyondError::Model(ModelError::Unobservable));
+        return Beyond {
+            pdis: e.pdis.map(|v| v * n_bar).ok_or(BeyondError::Numeric),
+            cwpdis: e.cwpdis.map(|v| v * n_bar).ok_or(BeyondError::Numeric),
+            model: why,
+            dr: why,
+            wdr: why,
+            parts: None,
+        };
+    }
+    let model = &reference.model;
+    let plan = Plan::new(target, model, &evidence.observations.executed);
+    let all: Vec<usize> = (0..evidence.decisions.runs).collect();
+    let n = episodes_in(evidence, &all);
+    let (sums, model_estimate, plan) = match plan {
+        Ok(plan) => {
+            let values = model.values(&plan, evidence.decisions.horizon, true);
+            let events = initial_values(evidence, model, &plan, &values)
+                .iter()
+                .sum::<f64>()
+                / n;
+            let control = ControlVariates {
+                model,
+                plan: &plan,
+                values: &values,
+                machine: &target.machine,
+                scale: reference.scale,
+            };
+            let sums = evidence
+                .decisions
+                .sums(target, p.log_ratios(), Some(&control));
+            (
+                sums,
+                Ok(calibrated(naive, n_bar, reference, events)),
+                Some(plan),
+            )
+        }
+        Err(e) => (
+            evidence.decisions.sums(target, p.log_ratios(), None),
+            Err(BeyondError::Model(e)),
+            None,
+        ),
+    };
+    let e = sums.estimates(&all);
+    let b = reference.sums.estimates(&all);
+    let (dr, wdr) = match &model_estimate {
+        Ok(_) => (
+            centred(naive, n_bar, e.dr, b.dr),
+            centred(naive, n_bar, e.wdr, b.wdr),
+        ),
+        Err(why) => (Err(*why), Err(*why)),
+    };
+    Beyond {
+        pdis: e.pdis.map(|v| v * n_bar).ok_or(BeyondError::Numeric),
+        cwpdis: e.cwpdis.map(|v| v * n_bar).ok_or(BeyondError::Numeric),
+        model: model_estimate,
+        dr,
+        wdr,
+        parts: Some(Parts {
+            resolution,
+            target_sums: sums,
+            plan,
+        }),
+    }
+}
+
+fn calibrated(naive: f64, n_bar: f64, reference: &BehaviourTerms, events: f64) -> f64 {
+    if reference.events > 0.0 {
+        naive * events / reference.events
+    } else {
+        n_bar * reference.scale * events
+    }
+}
+
+fn centred(
+    naive: f64,
+    n_bar: f64,
+    target: Option<f64>,
+    behaviour: Option<f64>,
+) -> Result<f64, BeyondError> {
+    match (target, behaviour) {
+        (Some(t), Some(b)) => Ok(naive + n_bar * (t - b)),
+        _ => Err(BeyondError::Numeric),
+    }
+}
+
+/// The same estimates on a resample of the runs (`runs`, with repetition): naive from the
+/// resample's scores, the per-decision sums of the resample, the model refitted on it.
+pub(crate) fn resampled(evidence: &Evidence, parts: &Parts, runs: &[usize]) -> DecisionResample {
+    let scores: f64 = runs.iter().map(|&r| evidence.run_scores[r].0).sum();
+    let robots: f64 = runs
+        .iter()
+        .map(|&r| f64::from(evidence.run_scores[r].1))
+        .sum();
+    let k = runs.len() as f64;
+    let naive = scores / k;
+    let n_bar = robots / k;
+    let Some(reference) = behaviour_terms(evidence, parts.resolution) else {
+        return DecisionResample::default();
+    };
+    let e: DecisionEstimates = parts.target_sums.estimates(runs);
+    let b = reference.sums.estimates(runs);
+    let mut out = DecisionResample {
+        pdis: e.pdis.map(|v| v * n_bar),
+        cwpdis: e.cwpdis.map(|v| v * n_bar),
+        dr: centred(naive, n_bar, e.dr, b.dr).ok(),
+        wdr: centred(naive, n_bar, e.wdr, b.wdr).ok(),
+        model: None,
+    };
+    if let Some(plan) = &parts.plan {
+        let model = evidence.observations.fit(runs, parts.resolution);
+        let identity = Target::identity(&evidence.behaviour);
+        let keep = !uniform_lengths(evidence);
+        let horizon = evidence.decisions.horizon;
+        let values_b = Plan::new(&identity, &model, &evidence.observations.executed)
+            .ok()
+            .map(|p| (model.values(&p, horizon, keep), p));
+        let values_t = model.values(plan, horizon, keep);
+        if let Some((values_b, plan_b)) = values_b {
+            let per_run_t = initial_values(evidence, &model, plan, &values_t);
+            let per_run_b = initial_values(evidence, &model, &plan_b, &values_b);
+            let vt: f64 = runs.iter().map(|&r| per_run_t[r]).sum();
+            let vb: f64 = runs.iter().map(|&r| per_run_b[r]).sum();
+            let n = episodes_in(evidence, runs);
+            if n > 0.0 {
+                let (vt, vb) = (vt / n, vb / n);
+                out.model = Some(if vb > 0.0 {
+                    naive * vt / vb
+                } else {
+                    n_bar * reference.scale * vt
+                });
+            }
+        }
+    }
+    out
+}
+
+/// The estimates of one resample (`None`: undefined there).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct DecisionResample {
+    pub pdis: Option<f64>,
+    pub cwpdis: Option<f64>,
+    pub model: Option<f64>,
+    pub dr: Option<f64>,
+    pub wdr: Option<f64>,
+}

@@ -1,0 +1,786 @@
+//! A model of what a robot observes while it executes each behaviour, fitted from the behaviour
+//! traces, and the target machine's expected reward under it, computed exactly.
+//!
+//! Per behaviour state s, the floor class and neighbour count a robot sees next step depend on
+//! what it sees now and on the mission's reward memory (foraging: whether it carries an object,
+//! which says where it has been): a Markov chain P_s(o' | o, k), fitted as transition frequencies.
+//! Cells seen rarely are shrunk towards coarser fits (α pseudo-counts each):
+//! P_s(o'|o,k) ← P_s(o'|o) ← P_*(o'|o) (pooled over states) ← "stay at o".
+//! The memory and the rewards follow the mission's [`RewardDetector`], not the fit.
+//!
+//! The target's own transition probabilities drive the machine state, so the distribution over
+//! (machine state, entering, observation, memory) can be followed for any target: removals,
+//! parameter changes, states that become absorbing. Backward induction over the steps to go
+//! gives V^τ(x), the expected reward of the remaining τ steps from x, and Q^τ(x, a): the
+//! model estimate is the mean V^L(x₀) over the episodes' first steps, and the doubly robust
+//! estimators use V and Q as their control variates.
+//!
+//! What it cannot know: the world a behaviour meets depends on what the robot did before
+//! (where an earlier behaviour left it) and on what the other robots do, which the target changes
+//! too. The doubly robust estimators correct that bias with importance weights where the data
+//! support them.
+
+use std::fmt;
+
+use pfsm_shared::trace::Step;
+use pfsm_shared::{Condition, Ground, Machine, Observation, TransitionDistribution, MAX_STATES};
+use sim_hal::RewardDetector;
+
+use super::target::Target;
+
+/// Pseudo-counts of each shrinkage level.
+pub const SHRINKAGE: f64 = 2.0;
+
+/// How observations enter the model.
+///
+/// The chain follows the floor class only. The neighbour count enters through the conditions
+/// that read it: at each floor class, a state's action distribution is averaged over the
+/// neighbour counts its behaviour state saw there. With 85% of the range-and-bearing packets
+/// lost the count a robot perceives is mostly noise from one step to the next, and following
+/// it as a chain dimension multiplied the model's size (and the bootstrap's cost) by the
+/// number of count classes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Resolution {
+    /// Whether a condition of either machine reads the neighbour count.
+    pub reads_neighbours: bool,
+}
+
+impl Resolution {
+    /// The resolution needed for the conditions of both machines.
+    pub fn for_machines(a: &Machine, b: &Machine) -> Resolution {
+        let reads = |m: &Machine| {
+            m.states().iter().any(|s| {
+                s.transitions.iter().any(|t| {
+                    matches!(
+                        t.condition,
+                        Condition::NeighborsCount { .. } | Condition::InvertedNeighborsCount { .. }
+                    )
+                })
+            })
+        };
+        Resolution {
+            reads_neighbours: reads(a) || reads(b),
+        }
+    }
+
+    /// Number of observation classes.
+    pub fn observations(self) -> usize {
+        3
+    }
+
+    /// The class of an observation.
+    #[inline]
+    pub fn index(self, o: Observation) -> usize {
+        o.ground as usize
+    }
+
+    fn ground(self, index: usize) -> Ground {
+        match index {
+            0 => Ground::Black,
+            1 => Ground::Gray,
+            _ => Ground::White,
+        }
+    }
+
+    /// Whether the class of `o` stands for several observations the conditions tell apart.
+    #[inline]
+    pub fn lumps(self, _o: Observation) -> bool {
+        self.reads_neighbours
+    }
+}
+
+const FINE: Resolution = Resolution {
+    reads_neighbours: false,
+};
+
+/// Age classes of the current floor class: steps since it began, in [0, 4), [4, 16), [16, 64)
+/// and 64 or more. How long a robot has been on grey says how far it may be from the patch it
+/// left, which a first-order chain forgets: a carrying robot just off a source goes back to it
+/// far more often than one that has wandered for a minute.
+pub const AGE_BOUNDS: [u32; 3] = [4, 16, 64];
+/// Number of age classes.
+pub const AGES: usize = AGE_BOUNDS.len() + 1;
+/// The memory conditions the chain only in the first age classes (under 16 steps on the floor
+/// class): it says where a robot comes from while it is still near that patch. Later it says
+/// more about which robots the behaviour data happen to hold there than about the world — in
+/// foraging, the few explorers still carrying far from a source are the ones that grazed it —
+/// so the chain pools both memories. Measured on two removals (exploration left alone), the
+/// model was 47% and 34% low conditioning on the memory at every age, 22% and 34% low never
+/// conditioning on it, and +8% and −9% with this choice.
+pub const MEMORY_AGES: usize = 2;
+
+/// The age class of `age` steps on the current floor class.
+#[inline]
+pub fn age_class(age: u32) -> u8 {
+    AGE_BOUNDS.iter().filter(|&&b| age >= b).count() as u8
+}
+
+/// The age class of every step of `steps`, into `out`.
+pub fn age_classes(steps: &[Step], out: &mut Vec<u8>) {
+    out.clear();
+    let mut age = 0u32;
+    for (t, step) in steps.iter().enumerate() {
+        if t > 0 && step.observation.ground == steps[t - 1].observation.ground {
+            age = age.saturating_add(1);
+        } else {
+            age = 0;
+        }
+        out.push(age_class(age));
+    }
+}
+
+/// Observation transition counts per run, at the finest resolution.
+///
+/// A step's context c = (age class, detector memory) is what the next observation is
+/// conditioned on besides the observation itself.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ObservationCounts {
+    pub detector: RewardDetector,
+    states: usize,
+    memories: usize,
+    runs: usize,
+    /// [run][s][o][c][o'], o at [`FINE`] resolution.
+    transitions: Vec<f64>,
+    /// Per floor class and age class, steps that stayed on the floor class and those of them
+    /// that moved on to the next age class.
+    ageing: [[(f64, f64); AGES]; 3],
+    /// Steps executed in each behaviour state, over all runs.
+    pub executed: Vec<u64>,
+    /// How often each neighbour count was seen, per behaviour state and floor class.
+    neighbours: Vec<[[f64; 256]; 3]>,
+}
+
+impl ObservationCounts {
+    pub fn new(detector: RewardDetector, states: usize, runs: usize) -> Self {
+        let memories = detector.memories();
+        let o = FINE.observations();
+        ObservationCounts {
+            detector,
+            states,
+            memories,
+            runs,
+            transitions: vec![0.0; runs * states * o * AGES * memories * o],
+            ageing: [[(0.0, 0.0); AGES]; 3],
+            executed: vec![0; states],
+            neighbours: vec![[[0.0; 256]; 3]; states],
+        }
+    }
+
+    fn contexts(&self) -> usize {
+        AGES * self.memories
+    }
+
+    fn cell(&self, run: usize, s: usize, o: usize, c: usize) -> usize {
+        let n = FINE.observations();
+        (((run * self.states + s) * n + o) * self.contexts() + c) * n
+    }
+
+    /// Adds the steps of one episode of run `run` (`memory[t]`, `age[t]`: the detector's
+    /// memory and the age class at t).
+    pub fn add(&mut self, run: usize, steps: &[Step], memory: &[u8], age: &[u8]) {
+        for (t, step) in steps.iter().enumerate() {
+            let s = step.state as usize;
+            self.executed[s] += 1;
+            let o = step.observation;
+            self.neighbours[s][o.ground as usize][o.neighbours as usize] += 1.0;
+            if let Some(next) = steps.get(t + 1) {
+                let c = age[t] as usize * self.memories + memory[t] as usize;
+                let cell = self.cell(run, s, FINE.index(o), c);
+                self.transitions[cell + FINE.index(next.observation)] += 1.0;
+                if next.observation.ground == o.ground {
+                    let entry = &mut self.ageing[o.ground as usize][age[t] as usize];
+                    entry.0 += 1.0;
+                    if age[t + 1] != age[t] {
+                        entry.1 += 1.0;
+                    }
+                }
+            }
+        }
+    }
+
+    /// Fits the model at `resolution` from the runs `runs` (with repetition, as a bootstrap
+    /// resample lists them).
+    pub fn fit(&self, runs: &[usize], resolution: Resolution) -> ObservationModel {
+        let n = resolution.observations();
+        let fine = FINE.observations();
+        let k_count = self.memories;
+        let c_count = self.contexts();
+        let coarse = |o: usize| o;
+        // counts[s][o][c][o'] at the requested resolution.
+        let mut counts = vec![0.0; self.states * n * c_count * n];
+        for &run in runs {
+            for s in 0..self.states {
+                for o in 0..fine {
+                    for c in 0..c_count {
+                        let cell = self.cell(run, s, o, c);
+                        let row = &self.transitions[cell..cell + fine];
+                        if row.iter().all(|&v| v == 0.0) {
+                            continue;
+                        }
+                        let to = ((s * n + coarse(o)) * c_count + c) * n;
+                        for (o2, &v) in row.iter().enumerate() {
+                            counts[to + coarse(o2)] += v;
+                        }
+                    }
+                }
+            }
+        }
+        let row_of = |s: usize, o: usize, c: usize| ((s * n + o) * c_count + c) * n;
+        // Level 0: pooled over states and contexts, shrunk towards staying.
+        let mut p_pooled = vec![0.0; n * n];
+        for o in 0..n {
+            let mut row = vec![0.0; n];
+            for s in 0..self.states {
+                for c in 0..c_count {
+                    let from = row_of(s, o, c);
+                    for o2 in 0..n {
+                        row[o2] += counts[from + o2];
+                    }
+                }
+            }
+            let total: f64 = row.iter().sum();
+            for o2 in 0..n {
+                let stay = if o2 == o { SHRINKAGE } else { 0.0 };
+                p_pooled[o * n + o2] = (row[o2] + stay) / (total + SHRINKAGE);
+            }
+        }
+        let shrink = |row: &[f64], prior: &[f64]| -> Vec<f64> {
+            let total: f64 = row.iter().sum();
+            row.iter()
+                .zip(prior)
+                .map(|(&c, &p)| (c + SHRINKAGE * p) / (total + SHRINKAGE))
+                .collect()
+        };
+        let ageing: Vec<f64> = self
+            .ageing
+            .iter()
+            .flat_map(|g| {
+                g.iter()
+                    .map(|&(stay, moved)| if stay > 0.0 { moved / stay } else { 0.0 })
+            })
+            .collect();
+        let mut successors = Vec::with_capacity(self.states * n * c_count);
+        for s in 0..self.states {
+            for o in 0..n {
+                let prior = &p_pooled[o * n..(o + 1) * n];
+                // Level 1: the state, every context.
+                let mut state_row = vec![0.0; n];
+                for c in 0..c_count {
+                    let from = row_of(s, o, c);
+                    for o2 in 0..n {
+                        state_row[o2] += counts[from + o2];
+                    }
+                }
+                let p_state = shrink(&state_row, prior);
+                for age in 0..AGES {
+                    // Level 2: the state and the age class, every memory.
+                    let mut age_row = vec![0.0; n];
+                    for k in 0..k_count {
+                        let from = row_of(s, o, age * k_count + k);
+                        for o2 in 0..n {
+                            age_row[o2] += counts[from + o2];
+                        }
+                    }
+                    let p_age = shrink(&age_row, &p_state);
+                    for k in 0..k_count {
+                        let from = row_of(s, o, age * k_count + k);
+                        // Level 3: the state, age class and memory.
+                        let p = if age < MEMORY_AGES {
+                            shrink(&counts[from..from + n], &p_age)
+                        } else {
+                            p_age.clone()
+                        };
+                        let g = resolution.ground(o);
+                        let mut list = Vec::new();
+                        for (o2, &p) in p.iter().enumerate().filter(|(_, &p)| p > 0.0) {
+                            let g2 = resolution.ground(o2);
+                            let (memory, reward) = self.detector.advance(k as u8, g2);
+                            let context = |a: usize| (a * k_count + memory as usize) as u8;
+                            let mut push = |context: u8, probability: f64| {
+                                if probability > 0.0 {
+                                    list.push(Successor {
+                                        observation: o2 as u16,
+                                        context,
+                                        probability,
+                                        reward,
+                                    });
+                                }
+                            };
+                            if g2 != g {
+                                push(context(0), p);
+                            } else if age + 1 < AGES {
+                                let moved = ageing[g as usize * AGES + age];
+                                push(context(age), p * (1.0 - moved));
+                                push(context(age + 1), p * moved);
+                            } else {
+                                push(context(age), p);
+                            }
+                        }
+                        successors.push(list);
+                    }
+                }
+            }
+        }
+        ObservationModel {
+            resolution,
+            states: self.states,
+            contexts: c_count,
+            memories: k_count,
+            successors,
+            neighbours: self.neighbours.clone(),
+        }
+    }
+}
+
+/// One possible next observation class.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Successor {
+    observation: u16,
+    /// Age class and memory after the step.
+    context: u8,
+    probability: f64,
+    reward: f64,
+}
+
+/// The fitted chains P_s(o' | o, k).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ObservationModel {
+    pub resolution: Resolution,
+    states: usize,
+    /// Contexts (age class × memory) and memories.
+    contexts: usize,
+    memories: usize,
+    /// [s][o][c] → successors.
+    successors: Vec<Vec<Successor>>,
+    /// Neighbour counts seen per behaviour state and floor class.
+    neighbours: Vec<[[f64; 256]; 3]>,
+}
+
+/// Why the model cannot estimate a target.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ModelError {
+    /// A target state the target can reach runs a behaviour state the data never executed.
+    NeverExecuted { state: u8, behaviour_state: u8 },
+    /// The mission's reward is not observable step by step: the model has nothing to predict.
+    Unobservable,
+}
+
+impl fmt::Display for ModelError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ModelError::NeverExecuted {
+                state,
+                behaviour_state,
+            } => write!(
+                f,
+                "target state {state} runs behaviour state {behaviour_state}, which the data never \
+                 executed: nothing says what a robot would observe there"
+            ),
+            ModelError::Unobservable => write!(
+                f,
+                "the mission's reward shows in no robot's trace: the model has nothing to predict"
+            ),
+        }
+    }
+}
+
+/// The target as the model follows it: per target state, its behaviour state and the action
+/// distribution at each observation class.
+#[derive(Clone, Debug)]
+pub struct Plan {
+    states: usize,
+    observations: usize,
+    contexts: usize,
+    memories: usize,
+    /// Behaviour state of each target state.
+    behaviour: Vec<usize>,
+    /// [j][o] → (P(stay), [(P(take), destination)]).
+    actions: Vec<(f64, Vec<(f64, usize)>)>,
+    /// States reachable from the initial one through the machine's transitions.
+    reachable: Vec<bool>,
+    initial: usize,
+}
+
+impl Plan {
+    /// The target's plan under `model`; fails when a reachable target state's behaviour was never
+    /// executed.
+    pub fn new(
+        target: &Target,
+        model: &ObservationModel,
+        executed: &[u64],
+    ) -> Result<Plan, ModelError> {
+        let machine = &target.machine;
+        let res = model.resolution;
+        let n = res.observations();
+        let behaviour: Vec<usize> = (0..machine.len() as u8)
+            .map(|j| target.behaviour_state_of(j).unwrap_or(0) as usize)
+            .collect();
+        let mut reach = vec![false; machine.len()];
+        for j in reachable(machine) {
+            reach[j] = true;
+            let s = behaviour[j];
+            if executed.get(s).copied().unwrap_or(0) == 0 {
+                return Err(ModelError::NeverExecuted {
+                    state: j as u8,
+                    behaviour_state: s as u8,
+                });
+            }
+        }
+        let mut actions = Vec::with_capacity(machine.len() * n);
+        for (j, state) in machine.states().iter().enumerate() {
+            for o in 0..n {
+                let d = model.distribution(state, behaviour[j], o);
+                let takes = state
+                    .transitions
+                    .iter()
+                    .zip(d.takes())
+                    .filter(|(_, &p)| p > 0.0)
+                    .map(|(t, &p)| (p, t.destination as usize))
+                    .collect();
+                actions.push((d.stay, takes));
+            }
+        }
+        Ok(Plan {
+            states: machine.len(),
+            observations: n,
+            contexts: model.contexts,
+            memories: model.memories,
+            behaviour,
+            actions,
+            reachable: reach,
+            initial: 0,
+        })
+    }
+
+    /// Number of model states x = (target state, entering, observation class, context).
+    pub fn len(&self) -> usize {
+        self.states * 2 * self.observations * self.contexts
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Index of x; `context` from [`Plan::context`].
+    #[inline]
+    pub fn index(&self, state: usize, entering: bool, observation: usize, context: usize) -> usize {
+        ((state * 2 + entering as usize) * self.observations + observation) * self.contexts
+            + context
+    }
+
+    /// The context of a step with age class `age` and detector memory `memory`.
+    #[inline]
+    pub fn context(&self, age: u8, memory: u8) -> usize {
+        age as usize * self.memories + memory as usize
+    }
+
+    /// The initial target state.
+    pub fn initial(&self) -> usize {
+        self.initial
+    }
+}
+
+/// States reachable from state 0 through the machine's transitions.
+fn reachable(machine: &Machine) -> Vec<usize> {
+    let mut seen = [false; MAX_STATES];
+    let mut stack = vec![0usize];
+    seen[0] = true;
+    while let Some(s) = stack.pop() {
+        for t in &machine.states()[s].transitions {
+            let d = t.destination as usize;
+            if !seen[d] {
+                seen[d] = true;
+                stack.push(d);
+            }
+        }
+    }
+    (0..machine.len()).filter(|&s| seen[s]).collect()
+}
+
+impl ObservationModel {
+    /// The action distribution of `state`, run by behaviour state `s`, on floor class `o`:
+    /// averaged over the neighbour counts `s` saw there (over every state's, where `s` was never
+    /// on that floor) when a condition reads them.
+    fn distribution(
+        &self,
+        state: &pfsm_shared::State,
+        s: usize,
+        o: usize,
+    ) -> TransitionDistribution {
+        let ground = self.resolution.ground(o);
+        let exact = |neighbours: u8| {
+            TransitionDistribution::of_state(state, Observation { ground, neighbours }, false)
+        };
+        if !self.resolution.reads_neighbours {
+            return exact(0);
+        }
+        let own = &self.neighbours[s.min(self.neighbours.len() - 1)][ground as usize];
+        let pooled: Vec<f64> = (0..256)
+            .map(|n| self.neighbours.iter().map(|h| h[ground as usize][n]).sum())
+            .collect();
+        let seen: &[f64] = if own.iter().any(|&c| c > 0.0) {
+            own
+        } else {
+            &pooled
+        };
+        let total: f64 = seen.iter().sum();
+        if total == 0.0 {
+            return exact(0);
+        }
+        let mut mean = TransitionDistribution::STAY;
+        mean.stay = 0.0;
+        mean.len = state.transitions.len();
+        for (count, &c) in seen.iter().enumerate().filter(|(_, &c)| c > 0.0) {
+            let d = exact(count as u8);
+            let w = c / total;
+            mean.stay += w * d.stay;
+            for (m, p) in mean.take.iter_mut().zip(d.take) {
+                *m += w * p;
+            }
+        }
+        mean
+    }
+
+    fn successors(&self, s: usize, o: usize, k: usize) -> &[Successor] {
+        &self.successors[(s * self.resolution.observations() + o) * self.contexts + k]
+    }
+
+    /// Expected reward of moving on from (behaviour state s, o, k) into target state `to`
+    /// (entering or not), with `next` = V^{τ−1}.
+    #[inline]
+    fn continuation(
+        &self,
+        plan: &Plan,
+        s: usize,
+        o: usize,
+        k: usize,
+        to: (usize, bool),
+        next: &[f64],
+    ) -> f64 {
+        let mut sum = 0.0;
+        for succ in self.successors(s, o, k) {
+            let x = plan.index(to.0, to.1, succ.observation as usize, succ.context as usize);
+            sum += succ.probability * (succ.reward + next[x]);
+        }
+        sum
+    }
+
+    /// V^τ for τ = 0..=horizon (V^0 = V^1 = 0: the last logged step has no next step to earn
+    /// in), as one vector per τ when `keep_all`, else only V^horizon.
+    pub fn values(&self, plan: &Plan, horizon: usize, keep_all: bool) -> Values {
+        let op = self.operator(plan);
+        let len = plan.len();
+        let mut all = Vec::new();
+        let mut prev = vec![0.0; len];
+        let mut cur = vec![0.0; len];
+        let mut step = vec![0.0; len];
+        if keep_all {
+            all.reserve((horizon + 1) * len);
+            all.extend_from_slice(&prev);
+            if horizon >= 1 {
+                all.extend_from_slice(&prev);
+            }
+        }
+        let mut tau = 1;
+        while tau < horizon {
+            op.apply(&prev, &mut cur);
+            tau += 1;
+            if !keep_all {
+                // Once V^τ − V^{τ−1} stops changing (to the last bit), every further step adds
+                // the same: the rest of the horizon is that increment times the steps left.
+                let mut settled = true;
+                let mut largest = 0.0f64;
+                for x in 0..len {
+                    let d = cur[x] - prev[x];
+                    largest = largest.max(d.abs());
+                    if (d - step[x]).abs() > SETTLED * largest.max(1e-300) {
+                        settled = false;
+                    }
+                    step[x] = d;
+                }
+                if settled && tau > 2 {
+                    let left = (horizon - tau) as f64;
+                    for x in 0..len {
+                        cur[x] += left * step[x];
+                    }
+                    std::mem::swap(&mut prev, &mut cur);
+                    break;
+                }
+            }
+            std::mem::swap(&mut prev, &mut cur);
+            if keep_all {
+                all.extend_from_slice(&prev);
+            }
+        }
+        Values {
+            len,
+            horizon,
+            last: prev,
+            all,
+        }
+    }
+
+    /// The one-step map V^τ = c + M V^{τ−1} of `plan`, as a sparse matrix.
+    fn operator(&self, plan: &Plan) -> Operator {
+        let len = plan.len();
+        let mut op = Operator {
+            constant: vec![0.0; len],
+            start: Vec::with_capacity(len + 1),
+            column: Vec::new(),
+            coefficient: Vec::new(),
+        };
+        let n = plan.observations;
+        // Rows in index order: x = ((j·2 + e)·n + o)·C + c; states the target cannot reach
+        // keep V = 0 at no cost.
+        for x in 0..len {
+            op.start.push(op.column.len() as u32);
+            let c = x % plan.contexts;
+            let o = (x / plan.contexts) % n;
+            let e = (x / plan.contexts / n) % 2;
+            let j = x / plan.contexts / n / 2;
+            if !plan.reachable[j] {
+                continue;
+            }
+            let s = plan.behaviour[j];
+            let (stay, takes) = &plan.actions[j * n + o];
+            let moves: Vec<(f64, (usize, bool))> = if e == 1 {
+                vec![(1.0, (j, false))]
+            } else {
+                std::iter::once((*stay, (j, false)))
+                    .chain(takes.iter().map(|&(p, d)| (p, (d, true))))
+                    .filter(|(p, _)| *p > 0.0)
+                    .collect()
+            };
+            for (pa, to) in moves {
+                for succ in self.successors(s, o, c) {
+                    let p = pa * succ.probability;
+                    op.constant[x] += p * succ.reward;
+                    op.column.push(plan.index(
+                        to.0,
+                        to.1,
+                        succ.observation as usize,
+                        succ.context as usize,
+                    ) as u32);
+                    op.coefficient.push(p);
+                }
+            }
+        }
+        op.start.push(op.column.len() as u32);
+        op
+    }
+
+    /// Q^τ(x, a) for x = (j, entering, o, k) and the target action leading to `to`, from the
+    /// stored values.
+    #[inline]
+    pub fn action_value(
+        &self,
+        plan: &Plan,
+        values: &Values,
+        tau: usize,
+        x: (usize, usize, usize),
+        to: (usize, bool),
+    ) -> f64 {
+        if tau < 2 {
+            return 0.0;
+        }
+        let (j, o, k) = x;
+        let next = values.at(tau - 1);
+        self.continuation(plan, plan.behaviour[j], o, k, to, next)
+    }
+
+    /// V^τ(x) for a non-entering x at the exact observation `observed` (which matters where the
+    /// class lumps several neighbour counts), from Q^τ.
+    pub fn state_value_at(
+        &self,
+        plan: &Plan,
+        values: &Values,
+        machine: &Machine,
+        tau: usize,
+        x: (usize, usize, usize),
+        observed: Observation,
+    ) -> f64 {
+        let (j, o, k) = x;
+        if !self.resolution.lumps(observed) {
+            return values.at(tau)[plan.index(j, false, o, k)];
+        }
+        let state = &machine.states()[j];
+        let d = TransitionDistribution::of_state(state, observed, false);
+        let mut v = d.stay * self.action_value(plan, values, tau, x, (j, false));
+        for (t, &p) in state.transitions.iter().zip(d.takes()) {
+            if p > 0.0 {
+                v += p * self.action_value(plan, values, tau, x, (t.destination as usize, true));
+            }
+        }
+        v
+    }
+}
+
+/// Relative change of the per-step increment below which the backward induction has settled
+/// (only where every V^τ is not kept: the bootstrap's refits). At 10⁻¹⁰ the extrapolated rest
+/// of a 1,200-step horizon is off by less than 10⁻⁷ of the value.
+const SETTLED: f64 = 1e-10;
+
+/// A sparse affine map x ↦ c + M x.
+struct Operator {
+    constant: Vec<f64>,
+    start: Vec<u32>,
+    column: Vec<u32>,
+    coefficient: Vec<f64>,
+}
+
+impl Operator {
+    #[inline]
+    fn apply(&self, from: &[f64], to: &mut [f64]) {
+        for (x, out) in to.iter_mut().enumerate() {
+            let (a, b) = (self.start[x] as usize, self.start[x + 1] as usize);
+            let mut v = self.constant[x];
+            for (&c, &p) in self.column[a..b].iter().zip(&self.coefficient[a..b]) {
+                v += p * from[c as usize];
+            }
+            *out = v;
+        }
+    }
+}
+
+/// V^τ of every model state.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Values {
+    len: usize,
+    pub horizon: usize,
+    /// V^horizon.
+    pub last: Vec<f64>,
+    /// V^0 … V^horizon, when kept.
+    all: Vec<f64>,
+}
+
+impl Values {
+    /// V^τ (τ ≤ horizon; only with every τ kept, or τ = horizon).
+    #[inline]
+    pub fn at(&self, tau: usize) -> &[f64] {
+        if self.all.is_empty() {
+            debug_assert_eq!(tau, self.horizon);
+            &self.last
+        } else {
+            &self.all[tau * self.len..(tau + 1) * self.len]
+        }
+    }
+}
+
+impl ObservationModel {
+    /// The fitted chain of behaviour state `s` as rows (o, k) → [(o', p)], for inspection.
+    pub fn chain(&self, s: usize) -> Vec<((usize, usize), Vec<(usize, f64)>)> {
+        let n = self.resolution.observations();
+        let mut out = Vec::new();
+        for o in 0..n {
+            for k in 0..self.contexts {
+                let row = self
+                    .successors(s, o, k)
+                    .iter()
+                    .map(|x| (x.observation as usize, x.probability))
+                    .collect();
+                out.push(((o, k), row));
+            }
+        }
+        out
+    }
+}

@@ -1,0 +1,191 @@
+//! End to end, on simulated swarms: per-robot reward detection against the simulator's own
+//! count of each robot's deliveries, the identity property of every estimator, the model and
+//! the doubly robust estimators on a removal whose truth is simulated, and bootstrap intervals.
+
+use std::path::Path;
+
+use pfsm_host::episode::{Dataset, DatasetBuilder};
+use pfsm_host::estimate::{
+    evaluate, intervals, Calibration, Evidence, IntervalSettings, Likelihood, Method, Modification,
+    Target,
+};
+use pfsm_shared::trace::{decode_all, Record};
+use pfsm_shared::{parse, Machine};
+use sim_hal::{run, Mission, RewardDetector, RunConfig};
+
+const CANONICAL: &str = "--nstates 2 --s0 0 --rwm0 5 --n0 1 --n0x0 0 --c0x0 0 --p0x0 0.54 \
+                         --s1 2 --n1 1 --n1x0 0 --c1x0 2 --p1x0 0.12";
+
+fn data(machine: &Machine, config: &RunConfig, runs: u32, seed: u64) -> Dataset {
+    let mut builder = DatasetBuilder::new();
+    for r in 0..runs {
+        let outcome = run(machine, config, r, seed + u64::from(r)).unwrap();
+        builder
+            .add_bytes(Path::new(&format!("run{r}.bin")), &outcome.dump())
+            .unwrap();
+    }
+    builder.finish().unwrap()
+}
+
+#[test]
+fn detected_deliveries_agree_with_the_simulators_count() {
+    let machine = parse(CANONICAL).unwrap();
+    let config = RunConfig::new(Mission::foraging());
+    let detector = Mission::foraging().reward_detector();
+    assert_eq!(detector, RewardDetector::Deliveries);
+    let (mut matched, mut detected, mut delivered) = (0u64, 0u64, 0u64);
+    for r in 0..6u32 {
+        let outcome = run(&machine, &config, r, 500 + u64::from(r)).unwrap();
+        let total: u32 = outcome.robots.iter().map(|x| x.deliveries).sum();
+        assert_eq!(
+            f64::from(total),
+            outcome.score(),
+            "deliveries sum to the score"
+        );
+        for (robot, trace) in outcome.traces.iter().enumerate() {
+            let mut steps = Vec::new();
+            decode_all(trace, |r| {
+                if let Record::Step { step, .. } = r {
+                    steps.push(step);
+                }
+            });
+            assert_eq!(steps.len(), 1200);
+            let d = detector.events(&steps).len() as u64;
+            let t = u64::from(outcome.robots[robot].deliveries);
+            matched += d.min(t);
+            detected += d;
+            delivered += t;
+        }
+    }
+    let agreement = matched as f64 / detected.max(delivered) as f64;
+    assert!(delivered > 100, "{delivered}");
+    assert!(
+        agreement >= 0.95,
+        "agreement {agreement:.3}: {matched} matched, {detected} detected, {delivered} delivered"
+    );
+}
+
+#[test]
+fn the_behaviour_itself_is_estimated_as_naive_by_every_estimator() {
+    let machine = parse(CANONICAL).unwrap();
+    let mut mission = Mission::foraging();
+    mission.robots = 10;
+    mission.steps = 600;
+    let d = data(&machine, &RunConfig::new(mission), 4, 70);
+    let evidence = Evidence::new(&d);
+    let naive = evidence.mean_score;
+    let e = evaluate(&evidence, &Target::identity(&machine), Likelihood::Exact);
+    assert!(e.support.is_ok());
+    for s in &e.estimates {
+        let value = s.score.unwrap_or_else(|why| panic!("{}: {why}", s.method));
+        if s.method == Method::PwisPaper {
+            // The paper's eq. 6 averages each state over its own visitors: not naive.
+            assert!((value - naive).abs() > 1e-6, "{value} vs {naive}");
+        } else {
+            assert!(
+                (value - naive).abs() <= 1e-9 * naive.abs().max(1.0),
+                "{}: {value} vs naive {naive}",
+                s.method
+            );
+        }
+    }
+}
+
+#[test]
+fn a_removal_is_estimated_near_its_simulated_truth_with_intervals() {
+    // The canonical machine without phototaxis: exploring alone forages about half as well.
+    let machine = parse(CANONICAL).unwrap();
+    let config = RunConfig::new(Mission::foraging());
+    let d = data(&machine, &config, 10, 0);
+    let evidence = Evidence::new(&d);
+    assert!(evidence
+        .rewards
+        .runs
+        .iter()
+        .all(|r| r.calibration == Calibration::Scaled));
+    let rate = evidence.rewards.detection_rate().unwrap();
+    assert!((0.9..=1.05).contains(&rate), "{rate}");
+
+    let target = Target::new(
+        &machine,
+        &Modification::RemoveState {
+            state: 1,
+            settings: vec![],
+        },
+    )
+    .unwrap();
+    let truth_machine = target.machine.clone();
+    let truth = (0..30u32)
+        .map(|r| {
+            run(&truth_machine, &config, r, 9000 + u64::from(r))
+                .unwrap()
+                .score()
+        })
+        .sum::<f64>()
+        / 30.0;
+    let e = evaluate(&evidence, &target, Likelihood::Exact);
+    let naive = evidence.mean_score;
+    for method in [Method::Model, Method::Dr, Method::Wdr] {
+        let v = e.get(method).score.unwrap();
+        assert!(
+            (v - truth).abs() <= 0.25 * truth,
+            "{method}: {v:.2} vs truth {truth:.2} (naive {naive:.2})"
+        );
+    }
+    // The paper's WIS cannot leave the range of the behaviour runs' scores.
+    let wis = e.get(Method::Wis).score.unwrap();
+    assert!((wis - truth).abs() > 0.5 * truth, "{wis} vs {truth}");
+
+    let settings = IntervalSettings {
+        resamples: 200,
+        level: 0.95,
+        seed: 3,
+    };
+    let bounds = intervals(&evidence, &target, &e, &settings).unwrap();
+    let again = intervals(&evidence, &target, &e, &settings).unwrap();
+    assert_eq!(bounds, again, "seeded");
+    for i in &bounds {
+        let point = e.get(i.method).score;
+        match (&i.interval, point) {
+            (Ok(b), Ok(v)) => {
+                assert!(b.percentile.lower <= b.percentile.upper);
+                assert!(
+                    (b.estimate - v).abs() <= 1e-6 * v.abs().max(1.0),
+                    "{}",
+                    i.method
+                );
+            }
+            (Err(_), Err(_)) => {}
+            (a, b) => panic!("{}: interval {a:?} for estimate {b:?}", i.method),
+        }
+    }
+    let model = bounds.iter().find(|i| i.method == Method::Model).unwrap();
+    let b = model.interval.as_ref().unwrap();
+    assert!(b.percentile.lower < b.percentile.upper, "{b:?}");
+}
+
+#[test]
+fn a_single_run_has_estimates_but_no_interval() {
+    let machine = parse(CANONICAL).unwrap();
+    let mut mission = Mission::foraging();
+    mission.robots = 6;
+    mission.steps = 300;
+    let d = data(&machine, &RunConfig::new(mission), 1, 5);
+    let evidence = Evidence::new(&d);
+    let target = Target::new(
+        &machine,
+        &Modification::RemoveState {
+            state: 1,
+            settings: vec![],
+        },
+    )
+    .unwrap();
+    let e = evaluate(&evidence, &target, Likelihood::Exact);
+    for s in &e.estimates {
+        if let Ok(v) = s.score {
+            assert!(v.is_finite(), "{}", s.method);
+        }
+    }
+    let err = intervals(&evidence, &target, &e, &IntervalSettings::default()).unwrap_err();
+    assert!(err.to_string().contains("at least 2 groups"), "{err}");
+}
