@@ -1,6 +1,9 @@
 //! Estimating many modified machines from one data set: 200 episodes × 1200 steps of a 4-state
 //! foraging machine; every single-state removal and 4 parameter variations, each with every
-//! estimator. Target: the estimation (decode excluded) ≤ 5 ms on one core.
+//! estimator (the paper's, the per-step, the model, DR and WDR). Targets: every estimator
+//! together for one target ≤ 5 ms on one core (bootstrap excluded), and the bootstrap of all of
+//! them (1,000 resamples of the runs) ≤ 200 ms. Both are also measured on 10 simulated runs of
+//! the canonical foraging machine (20 robots, 1200 steps), the case the model was made for.
 //!
 //! The episodes are sampled from the machine under AutoMoDe's semantics with a synthetic
 //! observation process (sticky floor colour, random-walk neighbour count): the estimator's cost
@@ -17,7 +20,10 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 use pfsm_host::episode::DatasetBuilder;
-use pfsm_host::estimate::{estimate, Evidence, Likelihood, Modification, Setting, Target};
+use pfsm_host::estimate::{
+    estimate, evaluate, intervals, Evidence, IntervalSettings, Likelihood, Modification, Setting,
+    Target,
+};
 use pfsm_shared::trace::Step;
 use pfsm_shared::{Ground, Machine, Observation};
 use rand_core::{RngCore, SeedableRng};
@@ -154,6 +160,74 @@ fn main() {
         "decode + load {:.3} ms; decode + load + condense + estimate {:.3} ms",
         ms(decode),
         ms(together)
+    );
+    per_target("synthetic 4-state", &evidence, &targets);
+
+    // The canonical machine, simulated.
+    let canonical = common::machine(
+        "--nstates 2 --s0 0 --rwm0 5 --n0 1 --n0x0 0 --c0x0 0 --p0x0 0.54 --s1 2 --n1 1 \
+         --n1x0 0 --c1x0 2 --p1x0 0.12",
+    );
+    let config = sim_hal::RunConfig::new(sim_hal::Mission::foraging());
+    let mut builder = DatasetBuilder::new();
+    for r in 0..RUNS {
+        let outcome = sim_hal::run(&canonical, &config, r, 100 + u64::from(r)).unwrap();
+        builder
+            .add_bytes(Path::new(&format!("run{r}.bin")), &outcome.dump())
+            .unwrap();
+    }
+    let simulated = builder.finish().unwrap();
+    let evidence = Evidence::new(&simulated);
+    per_target("simulated canonical", &evidence, &targets_of(&canonical));
+}
+
+fn targets_of(machine: &Machine) -> Vec<Target> {
+    let mut out = vec![Target::new(
+        machine,
+        &Modification::RemoveState {
+            state: 1,
+            settings: Vec::new(),
+        },
+    )
+    .unwrap()];
+    for set in ["0.0.p=0.74", "1.0.p=0.3"] {
+        out.push(
+            Target::new(
+                machine,
+                &Modification::Set(vec![set.parse::<Setting>().unwrap()]),
+            )
+            .unwrap(),
+        );
+    }
+    out
+}
+
+/// Every estimator for one target, and the bootstrap of all of them, per target.
+fn per_target(name: &str, evidence: &Evidence, targets: &[Target]) {
+    // The behaviour's own model terms are computed once per data set: warm them.
+    black_box(evaluate(evidence, &targets[0], Likelihood::Exact));
+    let every = best(10, || {
+        for t in targets {
+            black_box(evaluate(evidence, t, Likelihood::Exact));
+        }
+    });
+    let settings = IntervalSettings::default();
+    let estimations: Vec<_> = targets
+        .iter()
+        .map(|t| evaluate(evidence, t, Likelihood::Exact))
+        .collect();
+    let boot = best(2, || {
+        for (t, e) in targets.iter().zip(&estimations) {
+            black_box(intervals(evidence, t, e, &settings).ok());
+        }
+    });
+    println!(
+        "{name}: every estimator {:.3} ms per target (one core); bootstrap of them all, {} \
+         resamples, {:.1} ms per target ({} threads)",
+        ms(every) / targets.len() as f64,
+        settings.resamples,
+        ms(boot) / targets.len() as f64,
+        rayon::current_num_threads()
     );
 }
 

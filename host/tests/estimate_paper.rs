@@ -53,8 +53,11 @@ fn parameter_change_gives_the_hand_computed_estimates() {
     assert!(close(score(&e, Method::Wis), 117.0 / 38.0));
     // OIS: v(0) = 7.5 / 4 = 15/8.
     assert!(close(score(&e, Method::Ois), 27.0 / 8.0));
-    // PWIS: 27/19 + 3/4, times n.
-    assert!(close(score(&e, Method::Pwis), 165.0 / 38.0));
+    // The paper's PWIS: 27/19 + 3/4, times n.
+    assert!(close(score(&e, Method::PwisPaper), 165.0 / 38.0));
+    // PWIS normalised over every episode: S1's visitors A and C (weight 1, GP 3/4 each) over
+    // A, C and the non-visitors B (9/4) and D (3/2): 27/19 + 1.5/5.75, times n.
+    assert!(close(score(&e, Method::Pwis), 1470.0 / 437.0));
     assert!(close(score(&e, Method::EpisodeOis), 15.0 / 4.0));
     assert!(close(score(&e, Method::EpisodeWis), 60.0 / 19.0));
     // Terminal reward, equal lengths: PDIS = OIS, CWPDIS = WIS.
@@ -131,14 +134,19 @@ fn target_equal_to_behaviour_weighs_every_episode_one() {
                 Estimate::Value(v[s.behaviour_state as usize].value.unwrap())
             );
             assert_eq!(
-                s.pwis.estimate,
+                s.pwis_paper.estimate,
                 Estimate::Value(v[s.behaviour_state as usize].proportional.unwrap())
             );
         }
+        // Normalised over every episode, the proportional values sum to naive.
+        assert!(close(score(&e, Method::Pwis), score(&e, Method::Naive)));
         assert_eq!(score(&e, Method::Wis), score(&e, Method::Naive));
         assert_eq!(score(&e, Method::Ois), score(&e, Method::Naive));
         assert!(close(score(&e, Method::EpisodeWis), 3.0));
-        assert!(close(score(&e, Method::Pwis), 2.0 * (9.0 / 8.0 + 0.75)));
+        assert!(close(
+            score(&e, Method::PwisPaper),
+            2.0 * (9.0 / 8.0 + 0.75)
+        ));
     }
 }
 

@@ -79,7 +79,7 @@ fn quick_reproduction_writes_sane_outputs() {
             assert!(truth["mean"].as_f64().unwrap().is_finite());
             assert!(truth["runs"].as_u64().unwrap() > 0);
         }
-        assert_eq!(c["estimates"].as_array().unwrap().len(), 6);
+        assert_eq!(c["estimates"].as_array().unwrap().len(), 10);
         for e in c["estimates"].as_array().unwrap() {
             // Either a finite number or a reason: never NaN, never silently missing.
             match (&e["score"]["Ok"], &e["score"]["Err"]) {
@@ -115,7 +115,11 @@ fn quick_reproduction_writes_sane_outputs() {
             studied.len(),
             "{kind}"
         );
-        for (view, blocks) in [("strict", complete), ("fallback", studied.len())] {
+        for (view, blocks) in [
+            ("strict", complete),
+            ("fallback", studied.len()),
+            ("paper", studied.len()),
+        ] {
             let c = &e[view];
             assert_eq!(
                 c["blocks"].as_u64().unwrap() as usize,
@@ -129,7 +133,7 @@ fn quick_reproduction_writes_sane_outputs() {
                 ),
                 f => {
                     assert_eq!(f["blocks"].as_u64().unwrap() as usize, blocks);
-                    assert_eq!(f["df"].as_u64().unwrap(), 5);
+                    assert_eq!(f["df"].as_u64().unwrap(), 9);
                     let p = f["p_value"].as_f64().unwrap();
                     assert!((0.0..=1.0).contains(&p));
                     let ranks: f64 = c["rows"]
@@ -139,8 +143,8 @@ fn quick_reproduction_writes_sane_outputs() {
                         .map(|r| r["mean_rank"].as_f64().unwrap())
                         .sum();
                     assert!(
-                        (ranks - 21.0).abs() < 1e-9,
-                        "mean ranks of 6 treatments sum to 21"
+                        (ranks - 55.0).abs() < 1e-9,
+                        "mean ranks of 10 treatments sum to 55"
                     );
                 }
             }

@@ -36,7 +36,9 @@ mod target;
 mod values;
 
 pub use beyond::{Beyond, BeyondError};
-pub use decisions::{DecisionData, DecisionEpisode, DecisionStep};
+pub use decisions::{
+    ControlVariates, DecisionData, DecisionEpisode, DecisionEstimates, DecisionStep, DecisionSums,
+};
 pub use evidence::{EpisodeSummary, EpisodeWeights, Evidence, KeyProbabilities};
 pub use interval::{intervals, EstimateInterval, IntervalSettings};
 pub use likelihood::{Context, Likelihood, Unsupported};

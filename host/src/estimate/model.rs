@@ -478,6 +478,17 @@ impl Plan {
     pub fn initial(&self) -> usize {
         self.initial
     }
+
+    /// P(stay) and [(P(take), destination)] of target state `j` on observation class `o`.
+    pub fn actions(&self, j: usize, o: usize) -> (f64, &[(f64, usize)]) {
+        let (stay, takes) = &self.actions[j * self.observations + o];
+        (*stay, takes)
+    }
+
+    /// The behaviour state whose observations target state `j` follows.
+    pub fn behaviour_state(&self, j: usize) -> usize {
+        self.behaviour[j]
+    }
 }
 
 /// States reachable from state 0 through the machine's transitions.
@@ -539,6 +550,22 @@ impl ObservationModel {
             }
         }
         mean
+    }
+
+    /// The chain from (behaviour state s, observation class o, context c): each next
+    /// (observation class, context, probability, reward).
+    pub fn successors_of(&self, s: usize, o: usize, c: usize) -> Vec<(usize, usize, f64, f64)> {
+        self.successors(s, o, c)
+            .iter()
+            .map(|x| {
+                (
+                    x.observation as usize,
+                    x.context as usize,
+                    x.probability,
+                    x.reward,
+                )
+            })
+            .collect()
     }
 
     fn successors(&self, s: usize, o: usize, k: usize) -> &[Successor] {
@@ -763,24 +790,5 @@ impl Values {
         } else {
             &self.all[tau * self.len..(tau + 1) * self.len]
         }
-    }
-}
-
-impl ObservationModel {
-    /// The fitted chain of behaviour state `s` as rows (o, k) → [(o', p)], for inspection.
-    pub fn chain(&self, s: usize) -> Vec<((usize, usize), Vec<(usize, f64)>)> {
-        let n = self.resolution.observations();
-        let mut out = Vec::new();
-        for o in 0..n {
-            for k in 0..self.contexts {
-                let row = self
-                    .successors(s, o, k)
-                    .iter()
-                    .map(|x| (x.observation as usize, x.probability))
-                    .collect();
-                out.push(((o, k), row));
-            }
-        }
-        out
     }
 }

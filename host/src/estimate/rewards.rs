@@ -70,52 +70,65 @@ impl Rewards {
             .iter()
             .map(|e| detector.events(&e.steps))
             .collect();
-        let mut runs = Vec::with_capacity(data.runs.len());
-        let mut episodes = Vec::with_capacity(raw.len());
-        // Episodes are ordered by run, so each run's episodes are one stretch.
-        let mut next = 0;
-        for record in &data.runs {
-            let start = next;
-            while next < data.episodes.len() && data.episodes[next].run == record.run {
-                next += 1;
+        // Per run: its usable episodes and their events (episodes need not be in run order).
+        let index: std::collections::HashMap<u32, usize> = data
+            .runs
+            .iter()
+            .enumerate()
+            .map(|(i, r)| (r.run, i))
+            .collect();
+        let mut members = vec![0usize; data.runs.len()];
+        let mut events = vec![0.0f64; data.runs.len()];
+        for (e, episode) in data.episodes.iter().enumerate() {
+            if let Some(&i) = index.get(&episode.run) {
+                members[i] += 1;
+                events[i] += raw[e].iter().map(|&(_, r)| r).sum::<f64>();
             }
-            let members = start..next;
-            let events: f64 = raw[members.clone()]
-                .iter()
-                .flat_map(|e| e.iter().map(|&(_, r)| r))
-                .sum();
-            let used = members.len();
-            let share = record.score * used as f64 / f64::from(record.robots.max(1));
-            let (calibration, scale) = if record.score == 0.0 {
-                (Calibration::ZeroScore, 0.0)
-            } else if events > 0.0 && detector.observable() {
-                (Calibration::Scaled, share / events)
-            } else {
-                (Calibration::Terminal, 0.0)
-            };
-            for e in members {
-                episodes.push(match calibration {
-                    Calibration::Scaled => raw[e].iter().map(|&(t, r)| (t, r * scale)).collect(),
+        }
+        let runs: Vec<RunRewards> = data
+            .runs
+            .iter()
+            .enumerate()
+            .map(|(i, record)| {
+                let share = record.score * members[i] as f64 / f64::from(record.robots.max(1));
+                let (calibration, scale) = if record.score == 0.0 {
+                    (Calibration::ZeroScore, 0.0)
+                } else if events[i] > 0.0 && detector.observable() {
+                    (Calibration::Scaled, share / events[i])
+                } else {
+                    (Calibration::Terminal, 0.0)
+                };
+                RunRewards {
+                    run: record.run,
+                    score: record.score,
+                    robots: record.robots,
+                    episodes: members[i],
+                    events: events[i],
+                    scale,
+                    calibration,
+                }
+            })
+            .collect();
+        // An episode without a run record cannot be loaded (it has no score); one given anyway
+        // gets no reward.
+        let episodes = data
+            .episodes
+            .iter()
+            .zip(&raw)
+            .map(|(episode, raw)| {
+                let Some(run) = index.get(&episode.run).map(|&i| &runs[i]) else {
+                    return Vec::new();
+                };
+                match run.calibration {
+                    Calibration::Scaled => raw.iter().map(|&(t, r)| (t, r * run.scale)).collect(),
                     Calibration::ZeroScore => Vec::new(),
                     Calibration::Terminal => {
-                        let last = data.episodes[e].steps.len().saturating_sub(1) as u32;
-                        vec![(last, data.episodes[e].reward())]
+                        let last = episode.steps.len().saturating_sub(1) as u32;
+                        vec![(last, episode.reward())]
                     }
-                });
-            }
-            runs.push(RunRewards {
-                run: record.run,
-                score: record.score,
-                robots: record.robots,
-                episodes: used,
-                events,
-                scale,
-                calibration,
-            });
-        }
-        // Episodes of runs without a run record cannot be loaded (they have no score), so every
-        // episode belongs to one of the runs above.
-        debug_assert_eq!(episodes.len(), data.episodes.len());
+                }
+            })
+            .collect();
         Rewards {
             detector,
             episodes,
