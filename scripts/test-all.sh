@@ -21,8 +21,9 @@ if ! command -v qemu-system-arm >/dev/null 2>&1; then
     fi
 fi
 
-echo "== no_std: pfsm-shared and pfsm-firmware for thumbv7em-none-eabihf"
+echo "== no_std: pfsm-shared and pfsm-firmware for thumbv7em-none-eabihf (the firmware with its defmt log too)"
 cargo build -p pfsm-shared -p pfsm-firmware --target thumbv7em-none-eabihf
+cargo build -p pfsm-firmware --features defmt --target thumbv7em-none-eabihf
 
 echo "== firmware images (epuck2: built, not run; qemu: run by the tests)"
 ./scripts/image-size.sh

@@ -40,6 +40,21 @@ const DEVICES: [Device; 4] = [
     Device::Wheels,
 ];
 
+/// The names the log gives the devices of [`DEVICES`].
+const DEVICE_NAMES: [&str; 4] = ["proximity", "ground sensor", "range-and-bearing", "wheels"];
+
+/// The log's name for a fault kind.
+fn fault_name(kind: FaultKind) -> &'static str {
+    match kind {
+        FaultKind::Nack => "no acknowledge",
+        FaultKind::Bus => "bus error",
+        FaultKind::BadData => "bad data",
+        FaultKind::Absent => "absent",
+        FaultKind::Recovered => "recovered",
+        FaultKind::Unknown(_) => "unknown fault",
+    }
+}
+
 /// What one control step did.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StepOutcome<E> {
@@ -217,11 +232,16 @@ impl Controller {
     ) {
         let kind = match result {
             None => {
-                info!("device {} recovered at step {}", index as u8, step);
+                info!("{=str} recovered at step {=u32}", DEVICE_NAMES[index], step);
                 FaultKind::Recovered
             }
             Some(new) => {
-                warn!("device {} failed at step {}", index as u8, step);
+                warn!(
+                    "{=str} fault at step {=u32}: {=str}",
+                    DEVICE_NAMES[index],
+                    step,
+                    fault_name(new)
+                );
                 new
             }
         };

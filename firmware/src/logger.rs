@@ -209,11 +209,20 @@ impl<'q, E: FrameEncoder, const BYTES: usize> Logger<'q, E, BYTES> {
             if !self.push(Entry::Overflow(&overflow))? {
                 return Err(LogError::Dropped);
             }
+            info!(
+                "trace queue: {=u32} dropped frames reported at step {=u32}",
+                overflow.dropped, step
+            );
             self.dropped = 0;
         }
+        let before = self.dropped;
         if self.push(record)? {
             Ok(())
         } else {
+            // Once per burst: the first entry that did not fit.
+            if before == 0 {
+                warn!("trace queue full at step {=u32}: dropping frames", step);
+            }
             Err(LogError::Dropped)
         }
     }

@@ -51,6 +51,32 @@ impl Scenario {
     /// Every device always answers.
     pub const HEALTHY: Scenario = Scenario { faults: &[] };
 
+    /// A bus drill: the ground module stops acknowledging for steps 50..60, the range-and-bearing
+    /// board returns bad data for steps 120..125 and the bus errs on it at 200..201; each recovers.
+    /// The emulator image runs it so that its log shows the controller's fault and recovery lines.
+    pub const FAULT_DRILL: Scenario = Scenario {
+        faults: &[
+            ScriptedFault {
+                device: Device::GroundSensor,
+                from: 50,
+                until: 60,
+                kind: FaultKind::Nack,
+            },
+            ScriptedFault {
+                device: Device::RangeAndBearing,
+                from: 120,
+                until: 125,
+                kind: FaultKind::BadData,
+            },
+            ScriptedFault {
+                device: Device::RangeAndBearing,
+                from: 200,
+                until: 201,
+                kind: FaultKind::Bus,
+            },
+        ],
+    };
+
     fn fault(&self, device: Device, step: u32) -> Result<(), ScriptedError> {
         match self
             .faults

@@ -4,11 +4,14 @@
 //! - [`module`]: the Chocolate behaviours and conditions with their parameters;
 //! - [`machine`]: the Chocolate-6S probabilistic finite-state machine and its rules;
 //! - [`config`]: AutoMoDe configuration strings, parsed and printed;
+//! - `codegen` (feature `codegen`): a machine as Rust source, for the firmware images' build scripts;
 //! - [`observation`]: what a condition sees and how likely it fires (q);
 //! - [`distribution`]: the exact distribution of a state's next action;
 //! - [`robot`]: the e-puck constants shared by firmware and simulator;
 //! - [`trace`]: the trace records and their frame format.
 
+#[cfg(feature = "codegen")]
+pub mod codegen;
 pub mod config;
 pub mod distribution;
 pub mod machine;

@@ -165,7 +165,30 @@ impl fmt::Display for MachineError {
 
 impl core::error::Error for MachineError {}
 
+impl State {
+    /// A state from its behaviour and transitions, usable in constants (the build helper's
+    /// emitted machines); at most [`MAX_TRANSITIONS`] transitions, checked at compile time.
+    pub const fn new<const M: usize>(behaviour: Behaviour, transitions: [Transition; M]) -> State {
+        State {
+            behaviour,
+            transitions: Vec::from_array(transitions),
+        }
+    }
+}
+
 impl Machine {
+    /// A machine from states that [`Machine::validate`] already accepted, usable in constants:
+    /// the firmware images' build scripts parse and validate their machine at build time
+    /// (`crate::codegen`) and emit a call to this. Anything else builds machines with
+    /// [`Machine::new`]; a machine passed here unvalidated runs as written (no memory is unsafe) but
+    /// may break the Chocolate-6S rules.
+    #[doc(hidden)]
+    pub const fn from_validated<const N: usize>(states: [State; N]) -> Machine {
+        Machine {
+            states: Vec::from_array(states),
+        }
+    }
+
     /// Validates `states` and builds the machine.
     pub fn new(states: &[State]) -> Result<Machine, MachineError> {
         if states.is_empty() {

@@ -6,9 +6,14 @@
 //! paced by TIM2; the steppers on TIM3 (right) and TIM4 (left); trace frames out on USART3.
 //! TIM5 paces the 10 Hz control loop.
 //!
-//! Build-time settings (environment variables read by `option_env!`):
-//! - `PFSM_FSM`: the AutoMoDe configuration string to run (default: [`DEFAULT_FSM`]); parsed with
-//!   `pfsm_shared::parse` at start, and a bad string is reported on USART3 before the robot halts;
+//! Log: defmt over RTT (`defmt-rtt`), read by the debug probe (`cargo run --release` runs
+//! `probe-rs run`, see `.cargo/config.toml`): the boot banner with the machine's short hash, device
+//! faults and recoveries, trace-queue overflows. Trace frames keep USART3; the two never mix.
+//!
+//! Build-time settings (environment variables read by `build.rs`, which fails the build on a bad
+//! value; the image carries no parser):
+//! - `PFSM_FSM`: the AutoMoDe configuration string to run (default: Results-Transferability,
+//!   experiment 1, e-puck foraging, first machine), checked by the parser `pfsm fsm check` uses;
 //! - `PFSM_ROBOT_ID`: the robot's id (default: folded from the MCU's 96-bit unique id);
 //! - `PFSM_SEED`: the generator seed (default: derived from the robot id and `PFSM_RUN`);
 //! - `PFSM_RUN`: the run number written into the trace header (default 0);
@@ -23,8 +28,8 @@ mod motors;
 mod serial_trace;
 
 use core::cell::RefCell;
-use core::fmt::Write as _;
 
+use defmt_rtt as _;
 use embedded_hal_bus::i2c::RefCellDevice;
 use panic_halt as _;
 use pfsm_firmware::drivers::ground::{self, GroundModule};
@@ -42,13 +47,10 @@ use stm32f4xx_hal::serial::{Config, Serial};
 use crate::infrared::{BoardInfrared, Channels};
 use crate::serial_trace::SerialTrace;
 
-/// The machine run when `PFSM_FSM` is not set: Results-Transferability, experiment 1, e-puck
-/// foraging, first machine.
-const DEFAULT_FSM: &str = "--nstates 4 --s0 0 --rwm0 4 --n0 2 --n0x0 0 --c0x0 0 --p0x0 0.5 \
-    --n0x1 0 --c0x1 3 --p0x1 6 --w0x1 15.42 --s1 2 --n1 2 --n1x0 0 --c1x0 2 --p1x0 0.13 --n1x1 0 \
-    --c1x1 2 --p1x1 0.45 --s2 4 --att2 4.89 --n2 2 --n2x0 0 --c2x0 2 --p2x0 0.16 --n2x1 0 \
-    --c2x1 5 --p2x1 0.44 --s3 1 --n3 3 --n3x0 2 --c3x0 5 --p3x0 0.44 --n3x1 1 --c3x1 4 --p3x1 8 \
-    --w3x1 1.65 --n3x2 0 --c3x2 4 --p3x2 6 --w3x2 9.63";
+/// What `build.rs` compiled in: `MACHINE` and `MACHINE_HASH`, and the numeric settings.
+mod settings {
+    include!(concat!(env!("OUT_DIR"), "/settings.rs"));
+}
 
 /// Bytes of trace queue between the control loop and the USART ring.
 const QUEUE_BYTES: usize = 4096;
@@ -58,19 +60,11 @@ static QUEUE: TraceQueue<QUEUE_BYTES> = TraceQueue::new();
 /// Address of the STM32F4's 96-bit unique device id.
 const UID_ADDRESS: usize = 0x1FFF_7A10;
 
-/// A build-time setting: `None` if unset, `Err(name)` if not a number.
-macro_rules! setting {
-    ($name:literal, $ty:ty) => {
-        match option_env!($name) {
-            None => Ok(None),
-            Some(text) => text.parse::<$ty>().map(Some).map_err(|_| $name),
-        }
-    };
-}
-
 #[cortex_m_rt::entry]
 fn main() -> ! {
-    let dp = pac::Peripherals::take().unwrap_or_else(|| halt());
+    let Some(dp) = pac::Peripherals::take() else {
+        halt()
+    };
 
     let rcc = dp.RCC.constrain();
     let clocks = rcc
@@ -88,34 +82,33 @@ fn main() -> ! {
     let gpiod = dp.GPIOD.split();
     let gpioe = dp.GPIOE.split();
 
-    // Trace link first, so start-up errors can be reported.
-    let tx = Serial::tx(
+    let robot_id = settings::ROBOT_ID.unwrap_or_else(unique_robot_id);
+    let run = settings::RUN.unwrap_or(0);
+    let seed = settings::SEED
+        .unwrap_or(((robot_id as u64) << 32) ^ run as u64 ^ 0x5eed_0000_0000_0000);
+    let steps = settings::STEPS.unwrap_or(1200);
+    defmt::info!(
+        "pfsm-epuck2 boot: machine {=u32:08x} ({=usize} states), robot {=u16}, run {=u32}, seed {=u64}, {=u32} steps",
+        settings::MACHINE_HASH,
+        settings::MACHINE.len(),
+        robot_id,
+        run,
+        seed,
+        steps
+    );
+
+    let Ok(tx) = Serial::tx(
         dp.USART3,
         gpiod.pd8,
         Config::default().baudrate(serial_trace::BAUD.bps()),
         &clocks,
-    )
-    .unwrap_or_else(|_| halt());
+    ) else {
+        defmt::error!("USART3 set-up failed: no trace link");
+        halt()
+    };
     let mut trace = SerialTrace::install(tx);
     // SAFETY: the USART3 handler only touches state installed above.
     unsafe { NVIC::unmask(Interrupt::USART3) };
-
-    let settings = (|| -> Result<_, &'static str> {
-        let robot = setting!("PFSM_ROBOT_ID", u16)?.unwrap_or_else(unique_robot_id);
-        let run = setting!("PFSM_RUN", u32)?.unwrap_or(0);
-        let seed = setting!("PFSM_SEED", u64)?
-            .unwrap_or(((robot as u64) << 32) ^ run as u64 ^ 0x5eed_0000_0000_0000);
-        let steps = setting!("PFSM_STEPS", u32)?.unwrap_or(1200);
-        Ok((robot, run, seed, steps))
-    })();
-    let (robot_id, run, seed, steps) = match settings {
-        Ok(s) => s,
-        Err(name) => report_and_halt(&mut trace, format_args!("{name} is not a number")),
-    };
-    let machine = match pfsm_shared::parse(option_env!("PFSM_FSM").unwrap_or(DEFAULT_FSM)) {
-        Ok(m) => m,
-        Err(e) => report_and_halt(&mut trace, format_args!("PFSM_FSM: {e}")),
-    };
 
     // Steppers: coils IN1..IN4 = PE9, PE8, PE11, PE10 (left), PE13, PE12, PE14, PE15 (right).
     let left_coils = [
@@ -181,7 +174,9 @@ fn main() -> ! {
     let ground = GroundModule::new(RefCellDevice::new(&bus), ground::Calibration::default());
     let mut rab = RangeAndBearing::new(RefCellDevice::new(&bus), RangeCalibration::default());
     // A board that fails here shows up as a range-and-bearing fault on the first step.
-    let _ = rab.init(DEFAULT_TX_POWER);
+    if rab.init(DEFAULT_TX_POWER).is_err() {
+        defmt::warn!("range-and-bearing board: no answer at start-up");
+    }
 
     let mut robot = Robot {
         infrared,
@@ -189,10 +184,10 @@ fn main() -> ! {
         rab,
         wheels: SharedWheels::new(&motors::LEFT, &motors::RIGHT),
     };
-    let mut controller = Controller::new(machine, robot_id, seed);
-    let writer = match TraceWriter::new(robot_id) {
-        Ok(w) => w,
-        Err(e) => report_and_halt(&mut trace, format_args!("trace writer: {e}")),
+    let mut controller = Controller::new(settings::MACHINE, robot_id, seed);
+    let Ok(writer) = TraceWriter::new(robot_id) else {
+        defmt::error!("robot id {=u16} cannot be written in a trace", robot_id);
+        halt()
     };
     let mut logger = Logger::new(&QUEUE, writer);
 
@@ -214,6 +209,11 @@ fn main() -> ! {
     let Ok(()) = robot.wheels.stop();
     let end = controller.end();
     let _ = logger.log(steps, Entry::End(&end));
+    defmt::info!(
+        "run done: {=u32} steps, {=u32} trace frames dropped",
+        steps,
+        logger.dropped_total()
+    );
     loop {
         QUEUE.transmit(&mut trace);
         if QUEUE.is_empty() {
@@ -232,14 +232,7 @@ fn unique_robot_id() -> u16 {
     (folded ^ (folded >> 16)) as u16
 }
 
-/// Writes one line about a start-up error to the trace link, then stops with motors released.
-fn report_and_halt(trace: &mut SerialTrace, message: core::fmt::Arguments<'_>) -> ! {
-    let mut line: heapless::String<160> = heapless::String::new();
-    let _ = writeln!(line, "pfsm: {message}");
-    let _ = pfsm_firmware::hal::TraceSink::send(trace, line.as_bytes());
-    halt()
-}
-
+/// Stops with the motors released (their timers never started, or the caller stopped them).
 fn halt() -> ! {
     loop {
         cortex_m::asm::wfi();

@@ -1,7 +1,8 @@
 //! Trace frames out over USART3 (PD8 TX), the link GCtronic's firmware runs at 115200 baud to the
 //! ESP32 radio module, which relays it over Bluetooth.
 //!
-//! The stock board has no SWO, so there is no RTT; semihosting would halt the CPU without a debugger.
+//! The frames keep this link whether or not a debug probe is attached: the defmt log goes over RTT
+//! (a RAM ring the probe reads over SWD), and semihosting would halt the CPU without a debugger.
 //! Frames are copied into a byte ring and drained by the USART3 interrupt, so the control loop never
 //! waits for the line.
 
