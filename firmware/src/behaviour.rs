@@ -8,7 +8,7 @@ use pfsm_shared::Behaviour;
 
 use crate::random::RobotRng;
 use crate::reference_model::ReferenceModel;
-use crate::vector::Vector2;
+use crate::vector::{Plane as _, Vector2};
 
 /// Below this length a behaviour's vector is replaced by straight ahead.
 pub const MIN_VECTOR_LENGTH: f32 = 0.1;
@@ -35,7 +35,7 @@ impl WheelSpeeds {
 /// 0 < θ < π is tested as y > 0 and cos θ computed as x / |v|, which is what the angle test and
 /// the cosine give without the rounding of an atan2/cos round trip.
 pub fn wheels_from_vector(v: Vector2) -> WheelSpeeds {
-    let length = v.length();
+    let length = v.norm();
     if length == 0.0 {
         return WheelSpeeds::STOP;
     }
@@ -50,7 +50,7 @@ pub fn wheels_from_vector(v: Vector2) -> WheelSpeeds {
 
 /// `v`, or straight ahead if `v` is shorter than [`MIN_VECTOR_LENGTH`].
 fn or_forward(v: Vector2) -> Vector2 {
-    if v.length() < MIN_VECTOR_LENGTH {
+    if v.norm() < MIN_VECTOR_LENGTH {
         Vector2::FORWARD
     } else {
         v
@@ -114,7 +114,7 @@ impl ActiveBehaviour {
             Behaviour::Exploration { rwm } => match self.exploration {
                 Exploration::RandomWalk => {
                     // Obstacle ahead: |P| ≥ 0.1 and ∠P in [−π/2, π/2], i.e. x ≥ 0.
-                    if p.length() >= OBSTACLE_THRESHOLD && p.x >= 0.0 {
+                    if p.norm() >= OBSTACLE_THRESHOLD && p.x >= 0.0 {
                         let limit = Behaviour::effective_rwm(rwm);
                         let steps = rng.below(limit) as i32;
                         let turn = if p.y < 0.0 { Turn::Left } else { Turn::Right };

@@ -21,7 +21,7 @@ use pfsm_shared::robot::{GROUND_SENSORS, PROXIMITY_SENSORS};
 use pfsm_shared::{Ground, Observation};
 
 use crate::hal::{InfraredReading, Packet, MAX_PACKETS};
-use crate::vector::Vector2;
+use crate::vector::{Plane as _, Vector2};
 
 /// Steps a packet stays in the attraction buffer after the step it was heard in.
 pub const PACKET_LIFETIME: u32 = 10;
@@ -152,12 +152,12 @@ impl ReferenceModel {
 
     fn update_infrared(&mut self, ir: &InfraredReading) {
         let s = self.sum(&ir.proximity);
-        let length = s.length();
+        let length = s.norm();
         self.proximity = if length > 1.0 { (1.0 / length) * s } else { s };
 
         let seen = ir.light.iter().any(|&v| v > LIGHT_THRESHOLD);
         let s = self.sum(&ir.light);
-        let length = s.length();
+        let length = s.norm();
         self.light = if !seen {
             Vector2::ZERO
         } else if length > 0.0 {

@@ -1,67 +1,47 @@
-//! Plane vectors in the robot frame (x forward, y left), as the reference model and the behaviours
-//! combine them.
+//! Plane vectors: nalgebra's `Vector2<f32>`, the one vector type of the firmware (the robot frame:
+//! x forward, y left) and of the simulator (the arena plane, metres).
 //!
-//! Cartesian f32 with `libm` square roots and trigonometry so the host and the MCU compute
-//! bit-identical results.
+//! nalgebra is built without `std` and with `libm`, so its norm is `libm::sqrtf` on the host and on
+//! the MCU alike (correctly rounded, as `f32::sqrt`): the two compute bit-identical results. This
+//! module adds what nalgebra does not have: constants, the polar constructor and the angle, with
+//! `libm`'s trigonometry for the same reason.
 
-use core::ops::{Add, Mul, Neg, Sub};
+/// A plane vector.
+pub type Vector2 = nalgebra::Vector2<f32>;
 
-/// A vector in the robot frame.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Vector2 {
-    pub x: f32,
-    pub y: f32,
+/// Constants and polar coordinates for [`Vector2`].
+pub trait Plane {
+    /// The zero vector.
+    const ZERO: Self;
+    /// Straight ahead (+x), length 1: what a behaviour follows when its own vector is too short.
+    const FORWARD: Self;
+
+    /// The vector of `length` at `angle` (radians, counter-clockwise from +x).
+    fn from_polar(length: f32, angle: f32) -> Self;
+
+    /// Signed angle from +x in (−π, π] (nalgebra's `angle` is the angle between two vectors); 0 for
+    /// the zero vector (as ARGoS's `CVector2::Angle`).
+    fn polar_angle(&self) -> f32;
+
+    /// The vector rotated by the angle whose cosine and sine are `c`, `s`.
+    fn rotate(&self, c: f32, s: f32) -> Self;
 }
 
-impl Vector2 {
-    pub const ZERO: Vector2 = Vector2 { x: 0.0, y: 0.0 };
-    /// Straight ahead, length 1: what a behaviour follows when its own vector is too short.
-    pub const FORWARD: Vector2 = Vector2 { x: 1.0, y: 0.0 };
+impl Plane for Vector2 {
+    const ZERO: Vector2 = Vector2::new(0.0, 0.0);
+    const FORWARD: Vector2 = Vector2::new(1.0, 0.0);
 
-    pub const fn new(x: f32, y: f32) -> Vector2 {
-        Vector2 { x, y }
-    }
-
-    /// The vector of `length` at `angle` (radians, counter-clockwise from the front).
-    pub fn from_polar(length: f32, angle: f32) -> Vector2 {
+    fn from_polar(length: f32, angle: f32) -> Vector2 {
         let (sin, cos) = libm::sincosf(angle);
         Vector2::new(length * cos, length * sin)
     }
 
-    pub fn length(self) -> f32 {
-        libm::sqrtf(self.x * self.x + self.y * self.y)
-    }
-
-    /// Signed angle in (−π, π]; 0 for the zero vector (as ARGoS's `CVector2::Angle`).
-    pub fn angle(self) -> f32 {
+    fn polar_angle(&self) -> f32 {
         libm::atan2f(self.y, self.x)
     }
-}
 
-impl Add for Vector2 {
-    type Output = Vector2;
-    fn add(self, o: Vector2) -> Vector2 {
-        Vector2::new(self.x + o.x, self.y + o.y)
-    }
-}
-
-impl Sub for Vector2 {
-    type Output = Vector2;
-    fn sub(self, o: Vector2) -> Vector2 {
-        Vector2::new(self.x - o.x, self.y - o.y)
-    }
-}
-
-impl Neg for Vector2 {
-    type Output = Vector2;
-    fn neg(self) -> Vector2 {
-        Vector2::new(-self.x, -self.y)
-    }
-}
-
-impl Mul<Vector2> for f32 {
-    type Output = Vector2;
-    fn mul(self, v: Vector2) -> Vector2 {
-        Vector2::new(self * v.x, self * v.y)
+    #[inline]
+    fn rotate(&self, c: f32, s: f32) -> Vector2 {
+        Vector2::new(c * self.x - s * self.y, s * self.x + c * self.y)
     }
 }

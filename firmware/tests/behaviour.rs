@@ -7,7 +7,7 @@ use pfsm_firmware::behaviour::{
 };
 use pfsm_firmware::hal::{InfraredReading, Packet};
 use pfsm_firmware::reference_model::{Readings, ReferenceModel};
-use pfsm_firmware::vector::Vector2;
+use pfsm_firmware::vector::{Plane as _, Vector2};
 use pfsm_firmware::RobotRng;
 use pfsm_shared::Behaviour;
 
@@ -137,7 +137,7 @@ fn attraction_avoids_obstacles_with_gain_six() {
     let m = model(p, [0.0; 8], &packets);
     let w = run(Behaviour::Attraction { att: 1.0 }, &m);
     let v = Vector2::new(0.1 * libm::cosf(0.001), 0.1 * libm::sinf(0.001) - 0.6);
-    assert!(close(w, V, V * v.x / v.length()), "{w:?}");
+    assert!(close(w, V, V * v.x / v.norm()), "{w:?}");
 }
 
 fn obstacle_at(index: usize, value: f32) -> ReferenceModel {

@@ -4,6 +4,7 @@ use core::f32::consts::PI;
 
 use pfsm_firmware::hal::{InfraredReading, Packet};
 use pfsm_firmware::reference_model::{Readings, ReferenceModel, PACKET_LIFETIME};
+use pfsm_firmware::vector::Plane as _;
 use pfsm_shared::robot::SENSOR_ANGLES;
 use pfsm_shared::Ground;
 
@@ -32,24 +33,24 @@ fn proximity_sums_sensor_vectors_and_caps_length() {
     let mut p = [0.0; 8];
     p[1] = 0.4;
     let m = with_infrared(&infrared(p, [0.0; 8]));
-    assert!(close(m.proximity().length(), 0.4));
-    assert!(close(m.proximity().angle(), SENSOR_ANGLES[1]));
+    assert!(close(m.proximity().norm(), 0.4));
+    assert!(close(m.proximity().polar_angle(), SENSOR_ANGLES[1]));
 
     // Two front sensors (17°, 343°) at 0.8: sum ≈ 1.53 straight ahead, capped at 1.
     let mut p = [0.0; 8];
     p[0] = 0.8;
     p[7] = 0.8;
     let m = with_infrared(&infrared(p, [0.0; 8]));
-    assert!(close(m.proximity().length(), 1.0));
+    assert!(close(m.proximity().norm(), 1.0));
     assert!(
-        m.proximity().angle().abs() < 1e-3,
+        m.proximity().polar_angle().abs() < 1e-3,
         "{}",
-        m.proximity().angle()
+        m.proximity().polar_angle()
     );
 
     // Nothing seen: zero vector.
     let m = with_infrared(&infrared([0.0; 8], [0.0; 8]));
-    assert_eq!(m.proximity().length(), 0.0);
+    assert_eq!(m.proximity().norm(), 0.0);
 }
 
 #[test]
@@ -57,7 +58,10 @@ fn proximity_angle_is_signed() {
     let mut p = [0.0; 8];
     p[6] = 0.5; // 310° = −50°
     let m = with_infrared(&infrared(p, [0.0; 8]));
-    assert!(close(m.proximity().angle(), SENSOR_ANGLES[6] - 2.0 * PI));
+    assert!(close(
+        m.proximity().polar_angle(),
+        SENSOR_ANGLES[6] - 2.0 * PI
+    ));
 }
 
 #[test]
@@ -66,16 +70,16 @@ fn light_is_unit_when_any_sensor_exceeds_threshold() {
     l[2] = 0.25;
     l[3] = 0.1;
     let m = with_infrared(&infrared([0.0; 8], l));
-    assert!(close(m.light().length(), 1.0));
+    assert!(close(m.light().norm(), 1.0));
     let sum_angle = libm::atan2f(
         0.25 * libm::sinf(SENSOR_ANGLES[2]) + 0.1 * libm::sinf(SENSOR_ANGLES[3]),
         0.25 * libm::cosf(SENSOR_ANGLES[2]) + 0.1 * libm::cosf(SENSOR_ANGLES[3]),
     );
-    assert!(close(m.light().angle(), sum_angle));
+    assert!(close(m.light().polar_angle(), sum_angle));
 
     // 0.2 exactly is not above the threshold: no light.
     let m = with_infrared(&infrared([0.0; 8], [0.2; 8]));
-    assert_eq!(m.light().length(), 0.0);
+    assert_eq!(m.light().norm(), 0.0);
 }
 
 fn ground_after(history: &[[f32; 3]]) -> ReferenceModel {
@@ -176,15 +180,15 @@ fn attraction_sums_buffered_packets_with_lifetime() {
         &[packet(5, 50.0, PI / 2.0), packet(5, 9.0, PI / 2.0)],
     );
     let a = m.attraction(3.0);
-    assert!(close(a.length(), 3.0 / 10.0), "{a:?}");
-    assert!(close(a.angle(), PI / 2.0));
+    assert!(close(a.norm(), 3.0 / 10.0), "{a:?}");
+    assert!(close(a.polar_angle(), PI / 2.0));
     // The packet stays for the step it was heard in and PACKET_LIFETIME more.
     for _ in 0..PACKET_LIFETIME {
         hear(&mut m, &[]);
-        assert!(close(m.attraction(3.0).length(), 0.3));
+        assert!(close(m.attraction(3.0).norm(), 0.3));
     }
     hear(&mut m, &[]);
-    assert_eq!(m.attraction(3.0).length(), 0.0);
+    assert_eq!(m.attraction(3.0).norm(), 0.0);
 }
 
 #[test]
@@ -201,7 +205,7 @@ fn attraction_keeps_several_messages_of_one_robot_across_steps() {
         &mut m,
         &[packet(5, 4.0, PI / 2.0), packet(6, 4.0, -PI / 2.0)],
     );
-    assert!(m.attraction(5.0).length() < 1e-6);
+    assert!(m.attraction(5.0).norm() < 1e-6);
 }
 
 #[test]

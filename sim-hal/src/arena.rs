@@ -1,6 +1,6 @@
 //! The walled arena: a list of box walls, as ARGoS scenarios declare them.
 
-use crate::geometry::{Rect, Vec2};
+use crate::geometry::{ArenaVector as _, Rect, Vec2};
 
 /// A wall: a box standing on the floor, seen from above.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -65,7 +65,7 @@ impl Arena {
     pub fn contains(&self, p: Vec2) -> bool {
         self.walls.iter().all(|w| {
             let r = &w.rect;
-            p.dot(r.normal) < r.centre.dot(r.normal) - r.half_thickness
+            p.dot(&r.normal) < r.centre.dot(&r.normal) - r.half_thickness
         })
     }
 
@@ -93,7 +93,7 @@ mod tests {
         let near = |x: f32, y: f32| {
             a.walls
                 .iter()
-                .any(|w| (w.rect.centre - Vec2::new(x, y)).length() < 1e-3)
+                .any(|w| (w.rect.centre - Vec2::new(x, y)).norm() < 1e-3)
         };
         assert!(near(-0.615, -1.066) && near(1.066, -0.615) && near(0.0, -1.231));
         assert!(a.contains(Vec2::new(0.0, 0.0)));

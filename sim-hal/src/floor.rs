@@ -1,6 +1,6 @@
 //! The floor: coloured patches on a grey background, read by the ground sensors and by score rules.
 
-use crate::geometry::Vec2;
+use crate::geometry::{ArenaVector as _, Vec2};
 
 /// Grey level the e-puck ground sensor reads on ARGoS' `GRAY50` (127/255).
 pub const GREY: f32 = 127.0 / 255.0;
@@ -21,16 +21,16 @@ pub enum Shape {
 impl Shape {
     pub fn contains(&self, p: Vec2) -> bool {
         match *self {
-            Shape::Disc { centre, radius } => (p - centre).length_squared() <= radius * radius,
-            Shape::HalfPlane { normal, offset } => p.dot(normal) <= offset,
+            Shape::Disc { centre, radius } => (p - centre).norm_squared() <= radius * radius,
+            Shape::HalfPlane { normal, offset } => p.dot(&normal) <= offset,
         }
     }
 
     /// Signed distance from `p` to the boundary (negative inside).
     fn signed_distance(&self, p: Vec2) -> f32 {
         match *self {
-            Shape::Disc { centre, radius } => (p - centre).length() - radius,
-            Shape::HalfPlane { normal, offset } => (p.dot(normal) - offset) / normal.length(),
+            Shape::Disc { centre, radius } => (p - centre).norm() - radius,
+            Shape::HalfPlane { normal, offset } => (p.dot(&normal) - offset) / normal.norm(),
         }
     }
 
@@ -40,7 +40,7 @@ impl Shape {
                 centre.is_finite() && radius.is_finite() && radius > 0.0
             }
             Shape::HalfPlane { normal, offset } => {
-                normal.is_finite() && offset.is_finite() && normal.length_squared() > 0.0
+                normal.is_finite() && offset.is_finite() && normal.norm_squared() > 0.0
             }
         }
     }

@@ -3,78 +3,34 @@
 //! Ray queries follow the ARGoS 2-D engine (Chipmunk): a ray reports the point where it *enters* a
 //! shape; a ray that starts inside a shape does not see it.
 
-use core::ops::{Add, Mul, Neg, Sub};
+pub use pfsm_firmware::vector::{Plane, Vector2};
 
-/// A point or displacement in the arena plane, metres.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Vec2 {
-    pub x: f32,
-    pub y: f32,
+/// A point or displacement in the arena plane, metres: the firmware's vector type (nalgebra's
+/// `Vector2<f32>`), so that the simulator and the controller share one.
+pub type Vec2 = Vector2;
+
+/// What the arena needs beyond [`Plane`]. nalgebra's own operations (`+`, `-`, `* k`, `dot`,
+/// `perp`, `norm`, `norm_squared`) compiled to the same instructions as the hand-written vector
+/// they replaced (swarm bench, callgrind instruction counts: see `docs/simulator.md`).
+pub trait ArenaVector {
+    /// Unit vector at `angle` radians counter-clockwise from +x, with std's `sin_cos` (the
+    /// simulator's placement and headings, not the firmware's libm trigonometry).
+    fn from_angle(angle: f32) -> Self;
+
+    /// Both components finite.
+    fn is_finite(&self) -> bool;
 }
 
-impl Vec2 {
-    pub const fn new(x: f32, y: f32) -> Self {
-        Self { x, y }
-    }
-
-    /// Unit vector at `angle` radians counter-clockwise from +x.
-    pub fn from_angle(angle: f32) -> Self {
+impl ArenaVector for Vec2 {
+    #[inline]
+    fn from_angle(angle: f32) -> Vec2 {
         let (s, c) = angle.sin_cos();
-        Self::new(c, s)
+        Vec2::new(c, s)
     }
 
-    pub fn dot(self, other: Self) -> f32 {
-        self.x * other.x + self.y * other.y
-    }
-
-    /// z component of the 3-D cross product.
-    pub fn cross(self, other: Self) -> f32 {
-        self.x * other.y - self.y * other.x
-    }
-
-    pub fn length_squared(self) -> f32 {
-        self.dot(self)
-    }
-
-    pub fn length(self) -> f32 {
-        self.length_squared().sqrt()
-    }
-
-    /// Rotates by the angle whose cosine and sine are `c`, `s`.
-    pub fn rotate(self, c: f32, s: f32) -> Self {
-        Self::new(c * self.x - s * self.y, s * self.x + c * self.y)
-    }
-
-    pub fn is_finite(self) -> bool {
+    #[inline]
+    fn is_finite(&self) -> bool {
         self.x.is_finite() && self.y.is_finite()
-    }
-}
-
-impl Add for Vec2 {
-    type Output = Self;
-    fn add(self, o: Self) -> Self {
-        Self::new(self.x + o.x, self.y + o.y)
-    }
-}
-
-impl Sub for Vec2 {
-    type Output = Self;
-    fn sub(self, o: Self) -> Self {
-        Self::new(self.x - o.x, self.y - o.y)
-    }
-}
-
-impl Mul<f32> for Vec2 {
-    type Output = Self;
-    fn mul(self, k: f32) -> Self {
-        Self::new(self.x * k, self.y * k)
-    }
-}
-
-impl Neg for Vec2 {
-    type Output = Self;
-    fn neg(self) -> Self {
-        Self::new(-self.x, -self.y)
     }
 }
 
@@ -193,12 +149,12 @@ pub fn bearings(ys: &[f32], xs: &[f32], headings: &[f32], out: &mut [f32]) {
 /// Fraction `t ∈ [0, 1]` of the segment `start → start + delta` where it enters the disc, if it does.
 pub fn segment_enters_disc(start: Vec2, delta: Vec2, centre: Vec2, radius: f32) -> Option<f32> {
     let f = start - centre;
-    let c = f.length_squared() - radius * radius;
+    let c = f.norm_squared() - radius * radius;
     if c < 0.0 {
         return None; // starts inside: the engine does not report the shape
     }
-    let a = delta.length_squared();
-    let b = f.dot(delta);
+    let a = delta.norm_squared();
+    let b = f.dot(&delta);
     if b >= 0.0 || a == 0.0 {
         return None; // pointing away
     }
@@ -227,7 +183,7 @@ impl Rect {
 
     fn local(&self, p: Vec2) -> Vec2 {
         let d = p - self.centre;
-        Vec2::new(d.dot(self.normal), d.dot(self.tangent()))
+        Vec2::new(d.dot(&self.normal), d.dot(&self.tangent()))
     }
 
     /// Closest point of the rectangle (boundary or inside) to `p`.
@@ -240,13 +196,13 @@ impl Rect {
 
     /// Distance from `p` to the rectangle (0 inside).
     pub fn distance(&self, p: Vec2) -> f32 {
-        (p - self.closest_point(p)).length()
+        (p - self.closest_point(p)).norm()
     }
 
     /// Fraction `t ∈ [0, 1]` of the segment `start → start + delta` where it enters the rectangle.
     pub fn segment_enters(&self, start: Vec2, delta: Vec2) -> Option<f32> {
         let o = self.local(start);
-        let d = Vec2::new(delta.dot(self.normal), delta.dot(self.tangent()));
+        let d = Vec2::new(delta.dot(&self.normal), delta.dot(&self.tangent()));
         let mut t_in = f32::NEG_INFINITY;
         let mut t_out = f32::INFINITY;
         for (o, d, h) in [

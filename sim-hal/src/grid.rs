@@ -113,7 +113,7 @@ impl Grid {
                 // The later robots that are close, as a bit set: no branch per pair.
                 let mut close = 0u64;
                 for (k, &q) in pos[i + 1..].iter().enumerate() {
-                    close |= (((q - p).length_squared() < r2) as u64) << k;
+                    close |= (((q - p).norm_squared() < r2) as u64) << k;
                 }
                 while close != 0 {
                     let j = i + 1 + close.trailing_zeros() as usize;
@@ -123,7 +123,7 @@ impl Grid {
                         i: i as u32,
                         j: j as u32,
                         rel,
-                        d2: rel.length_squared(),
+                        d2: rel.norm_squared(),
                     };
                     len += 1;
                 }
@@ -137,7 +137,7 @@ impl Grid {
         self.for_each_pair(|a, b| {
             let (i, j) = (a.min(b), a.max(b));
             let rel = pos[j] - pos[i];
-            let d2 = rel.length_squared();
+            let d2 = rel.norm_squared();
             if d2 < r2 {
                 found.push(ClosePair {
                     i: i as u32,
@@ -211,7 +211,7 @@ mod tests {
                 let mut found = vec![];
                 g.for_each_near(*p, 0.3, |i| found.push(i));
                 for (j, q) in pts.iter().enumerate() {
-                    if (*q - *p).length() <= 0.3 {
+                    if (*q - *p).norm() <= 0.3 {
                         assert!(found.contains(&j), "round {round}");
                     }
                 }
@@ -227,7 +227,7 @@ mod tests {
             assert_eq!(pairs.len(), n, "each pair once");
             for i in 0..pts.len() {
                 for j in i + 1..pts.len() {
-                    if (pts[i] - pts[j]).length() < 0.125 {
+                    if (pts[i] - pts[j]).norm() < 0.125 {
                         assert!(pairs.binary_search(&(i, j)).is_ok());
                     }
                 }
@@ -239,12 +239,12 @@ mod tests {
             for (i, p) in pts.iter().enumerate() {
                 for (j, q) in pts.iter().enumerate().skip(i + 1) {
                     let rel = *q - *p;
-                    if rel.length_squared() < 0.125 * 0.125 {
+                    if rel.norm_squared() < 0.125 * 0.125 {
                         by_all.push(ClosePair {
                             i: i as u32,
                             j: j as u32,
                             rel,
-                            d2: rel.length_squared(),
+                            d2: rel.norm_squared(),
                         });
                     }
                 }

@@ -22,7 +22,7 @@ mod world;
 
 pub use arena::{Arena, Wall};
 pub use floor::{Floor, Patch, Shape, BLACK, GREY, WHITE};
-pub use geometry::{normalize_angle, Rect, Vec2};
+pub use geometry::{normalize_angle, ArenaVector, Rect, Vec2};
 pub use mission::{
     Light, Mission, MissionError, Noise, Placement, ScoreRule, FORAGING_STEPS, MAX_WALLS,
 };

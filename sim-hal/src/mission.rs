@@ -5,7 +5,7 @@
 
 use crate::arena::Arena;
 use crate::floor::{Floor, Patch, Shape, BLACK, GREY, WHITE};
-use crate::geometry::Vec2;
+use crate::geometry::{ArenaVector as _, Vec2};
 use crate::model::ProximityRays;
 use core::fmt;
 
@@ -164,7 +164,7 @@ impl Mission {
             let r = &w.rect;
             let ok = r.centre.is_finite()
                 && r.normal.is_finite()
-                && (r.normal.length() - 1.0).abs() < 1e-3
+                && (r.normal.norm() - 1.0).abs() < 1e-3
                 && r.half_thickness.is_finite()
                 && r.half_thickness > 0.0
                 && r.half_length.is_finite()

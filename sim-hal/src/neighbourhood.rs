@@ -44,9 +44,9 @@ const DRIFT_SLACK: f32 = 1e-4;
 /// or division (cross² < r²·|ab|²), as the receiver tests every neighbour.
 #[inline]
 fn blocks(ab: Vec2, centre: Vec2, radius: f32) -> bool {
-    let len2 = ab.length_squared();
-    let along = centre.dot(ab);
-    let cross = ab.cross(centre);
+    let len2 = ab.norm_squared();
+    let along = centre.dot(&ab);
+    let cross = ab.perp(&centre);
     (along > 0.0) & (along < len2) & (cross * cross < radius * radius * len2)
 }
 
@@ -149,7 +149,7 @@ impl Neighbourhood {
         let drift2 = pos
             .iter()
             .zip(&self.built_at)
-            .map(|(a, b)| (*a - *b).length_squared())
+            .map(|(a, b)| (*a - *b).norm_squared())
             .fold(0.0f32, f32::max);
         // A pair closer than `reach` now was closer than `reach + 2·drift` then.
         let covered = reach + 2.0 * drift2.sqrt() + DRIFT_SLACK < self.reach;
@@ -158,7 +158,7 @@ impl Neighbourhood {
         }
         let r2 = reach * reach;
         for pair in self.grid.found() {
-            if (pos[pair.j as usize] - pos[pair.i as usize]).length_squared() < r2 {
+            if (pos[pair.j as usize] - pos[pair.i as usize]).norm_squared() < r2 {
                 out.push((pair.i, pair.j));
             }
         }
@@ -223,6 +223,7 @@ impl Neighbourhood {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::ArenaVector as _;
 
     /// `n` non-overlapping bodies in a 2.4 m square, from a fixed xorshift sequence.
     fn swarm(n: usize, seed: u64) -> Vec<Vec2> {
@@ -238,7 +239,7 @@ mod tests {
             let p = Vec2::new(unit() * 2.4 - 1.2, unit() * 2.4 - 1.2);
             if pos
                 .iter()
-                .all(|q| (*q - p).length() > 2.0 * BODY_RADIUS + 1e-3)
+                .all(|q| (*q - p).norm() > 2.0 * BODY_RADIUS + 1e-3)
             {
                 pos.push(p);
             }
@@ -248,8 +249,8 @@ mod tests {
 
     fn distance_to_segment(a: Vec2, b: Vec2, c: Vec2) -> f32 {
         let ab = b - a;
-        let t = ((c - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0);
-        (a + ab * t - c).length()
+        let t = ((c - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0);
+        (a + ab * t - c).norm()
     }
 
     #[test]
@@ -260,7 +261,7 @@ mod tests {
             near.rebuild(&pos);
             for (i, p) in pos.iter().enumerate() {
                 let expected: Vec<u32> = (0..n)
-                    .filter(|&j| j != i && (pos[j] - *p).length_squared() < 0.25)
+                    .filter(|&j| j != i && (pos[j] - *p).norm_squared() < 0.25)
                     .map(|j| j as u32)
                     .collect();
                 let got: Vec<u32> = near.of(i).iter().map(|o| o.other).collect();

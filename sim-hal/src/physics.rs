@@ -7,7 +7,7 @@
 //! neither did), a robot–wall overlap by the robot alone. A robot still overlapping after the
 //! relaxation passes goes back to its previous pose, which was overlap-free.
 
-use crate::geometry::{normalize_angle, sin_cos, Vec2};
+use crate::geometry::{normalize_angle, sin_cos, ArenaVector as _, Plane as _, Vec2};
 use crate::world::{clear_of_walls, World};
 use pfsm_shared::robot::{BODY_RADIUS, CONTROL_PERIOD_MS, INTER_WHEEL_DISTANCE};
 
@@ -122,7 +122,7 @@ impl World {
             for &(i, j) in &s.pairs {
                 let (i, j) = (i as usize, j as usize);
                 let d = self.pos[j] - self.pos[i];
-                let dist = d.length();
+                let dist = d.norm();
                 let overlap = min - dist;
                 if overlap <= CONTACT_TOLERANCE {
                     continue;
@@ -133,8 +133,8 @@ impl World {
                 } else {
                     Vec2::new(1.0, 0.0)
                 };
-                let wi = s.moved[i].dot(normal).max(0.0);
-                let wj = (-s.moved[j].dot(normal)).max(0.0);
+                let wi = s.moved[i].dot(&normal).max(0.0);
+                let wj = (-s.moved[j].dot(&normal)).max(0.0);
                 let share_i = if wi + wj > 0.0 { wi / (wi + wj) } else { 0.5 };
                 self.pos[i] = self.pos[i] - normal * (overlap * share_i);
                 self.pos[j] = self.pos[j] + normal * (overlap * (1.0 - share_i));
@@ -145,7 +145,7 @@ impl World {
                 let p = self.pos[i];
                 let q = rect.closest_point(p);
                 let d = p - q;
-                let dist = d.length();
+                let dist = d.norm();
                 let overlap = BODY_RADIUS - dist;
                 if overlap <= CONTACT_TOLERANCE {
                     continue;
@@ -179,7 +179,7 @@ impl World {
                     .any(|w| w.rect.distance(p) < BODY_RADIUS - CONTACT_TOLERANCE);
                 self.fine
                     .for_each_near(p, 2.0 * BODY_RADIUS + CONTACT_MARGIN, |j| {
-                        blocked |= j != i && (self.pos[j] - p).length_squared() < min * min;
+                        blocked |= j != i && (self.pos[j] - p).norm_squared() < min * min;
                     });
                 if blocked && self.pos[i] != self.scratch.prev_pos[i] {
                     self.pos[i] = self.scratch.prev_pos[i];

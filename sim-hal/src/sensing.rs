@@ -1,6 +1,6 @@
 //! The ARGoS e-puck sensor models evaluated on the current poses.
 
-use crate::geometry::{bearing, bearings, segment_enters_disc, Vec2};
+use crate::geometry::{bearing, bearings, segment_enters_disc, Plane as _, Vec2};
 use crate::model::{BODY_HEIGHT, PROXIMITY_RANGE, PROXIMITY_RING_RADIUS};
 use crate::neighbourhood::NEAR_BODIES;
 use crate::sensors::{
@@ -112,7 +112,7 @@ impl World {
     /// Whether a body or a wall is between the robot's base and the light (ARGoS' occlusion ray
     /// from the robot origin, at floor level, to the light).
     fn light_occluded(&self, robot: usize, p: Vec2, to_light: Vec2, height: f32) -> bool {
-        let horizontal = to_light.length();
+        let horizontal = to_light.norm();
         // The ray climbs past a body of height h after h/height of the way.
         let body_reach = if height > BODY_HEIGHT {
             horizontal * BODY_HEIGHT / height
@@ -163,7 +163,7 @@ impl World {
         if self.light_occluded(robot, p, to_light, light.height) {
             return (to_light, 0.0);
         }
-        let distance = (to_light.length_squared() + light.height * light.height).sqrt();
+        let distance = (to_light.norm_squared() + light.height * light.height).sqrt();
         (to_light, light_response(distance / light.intensity))
     }
 

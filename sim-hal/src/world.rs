@@ -1,6 +1,6 @@
 //! The simulated swarm: robot poses, wheel commands, the random streams and the score.
 
-use crate::geometry::{Rect, Vec2};
+use crate::geometry::{ArenaVector as _, Rect, Vec2};
 use crate::grid::Grid;
 use crate::mission::{Mission, MissionError, Placement, ScoreRule};
 use crate::model::PROXIMITY_RING_RADIUS;
@@ -90,7 +90,7 @@ impl WallShape {
     /// wall is closer than this.
     #[inline]
     pub(crate) fn plane_distance(&self, p: Vec2) -> f32 {
-        self.inner - p.dot(self.rect.normal)
+        self.inner - p.dot(&self.rect.normal)
     }
 }
 
@@ -101,7 +101,7 @@ pub(crate) const CLEARANCE_SLACK: f32 = 1e-4;
 /// [`World::clear_of_walls`] for walls whose smallest inner-face offset is `inner_min`.
 #[inline]
 pub(crate) fn clear_of_walls(inner_min: f32, p: Vec2, reach: f32) -> bool {
-    inner_min - p.length() > reach + CLEARANCE_SLACK
+    inner_min - p.norm() > reach + CLEARANCE_SLACK
 }
 
 /// Random streams, one per purpose.
@@ -201,7 +201,7 @@ impl World {
             .map(|w| WallShape {
                 rect: w.rect,
                 height: w.height,
-                inner: w.rect.centre.dot(w.rect.normal) - w.rect.half_thickness,
+                inner: w.rect.centre.dot(&w.rect.normal) - w.rect.half_thickness,
             })
             .collect();
         let inner_min = walls.iter().map(|w| w.inner).fold(f32::INFINITY, f32::min);
@@ -226,7 +226,7 @@ impl World {
             light_angles: SENSOR_ANGLES.map(crate::geometry::normalize_angle),
             ground_sensor_reach: GROUND_SENSOR_OFFSETS
                 .iter()
-                .map(|&(x, y)| Vec2::new(x, y).length())
+                .map(|&(x, y)| Vec2::new(x, y).norm())
                 .fold(0.0, f32::max),
             walls,
             inner_min,
@@ -306,7 +306,7 @@ impl World {
             && self.pos[..others]
                 .iter()
                 .enumerate()
-                .all(|(j, q)| j == skip || (*q - p).length_squared() >= min * min)
+                .all(|(j, q)| j == skip || (*q - p).norm_squared() >= min * min)
     }
 
     /// Whether every wall's plane lies farther than `reach` from `p` (so no wall can be within

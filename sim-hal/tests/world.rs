@@ -2,6 +2,7 @@
 
 use core::f32::consts::{FRAC_PI_2, PI};
 use pfsm_shared::robot::{BODY_RADIUS, SENSOR_ANGLES};
+use sim_hal::ArenaVector as _;
 use sim_hal::*;
 
 /// A noise-free foraging mission with `robots` robots.
@@ -329,7 +330,7 @@ fn assert_no_overlap(w: &World, arena: &Arena, step: usize) {
         );
         assert!(arena.contains(a.position));
         for (j, b) in poses.iter().enumerate().skip(i + 1) {
-            let d = (a.position - b.position).length();
+            let d = (a.position - b.position).norm();
             assert!(
                 d >= 2.0 * BODY_RADIUS - 1e-5,
                 "step {step}: robots {i} and {j} overlap ({d})"
@@ -391,7 +392,7 @@ fn driving_follows_the_differential_drive_arc() {
     w.step();
     let q = w.pose(0).unwrap();
     assert!((q.heading - 0.01 / 0.053).abs() < 1e-5);
-    assert!((q.position - p.position).length() < 1e-6);
+    assert!((q.position - p.position).norm() < 1e-6);
 }
 
 fn scripted_score(path: &[(f32, f32)]) -> f64 {
@@ -439,7 +440,7 @@ fn placement_is_collision_free_and_in_the_disc() {
         let w = World::new(mission, seed).unwrap();
         assert_eq!(w.robots(), 20);
         assert_no_overlap(&w, &arena, 0);
-        assert!(w.poses().all(|p| p.position.length() <= 1.2 + 1e-5));
+        assert!(w.poses().all(|p| p.position.norm() <= 1.2 + 1e-5));
     }
     let crowded = Mission {
         robots: 2000,
