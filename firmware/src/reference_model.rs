@@ -145,7 +145,7 @@ impl ReferenceModel {
     fn sum(&self, values: &[f32; PROXIMITY_SENSORS]) -> Vector2 {
         let mut s = Vector2::ZERO;
         for (&v, &d) in values.iter().zip(self.directions.iter()) {
-            s = s + v * d;
+            s += v * d;
         }
         s
     }
@@ -244,7 +244,7 @@ impl ReferenceModel {
     pub fn attraction(&self, alpha: f32) -> Vector2 {
         let mut a = Vector2::ZERO;
         for b in &self.buffer {
-            a = a + (alpha / (1.0 + b.range_cm)) * b.direction;
+            a += (alpha / (1.0 + b.range_cm)) * b.direction;
         }
         a
     }

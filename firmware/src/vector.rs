@@ -31,11 +31,13 @@ impl Plane for Vector2 {
     const ZERO: Vector2 = Vector2::new(0.0, 0.0);
     const FORWARD: Vector2 = Vector2::new(1.0, 0.0);
 
+    #[inline]
     fn from_polar(length: f32, angle: f32) -> Vector2 {
         let (sin, cos) = libm::sincosf(angle);
         Vector2::new(length * cos, length * sin)
     }
 
+    #[inline]
     fn polar_angle(&self) -> f32 {
         libm::atan2f(self.y, self.x)
     }

@@ -136,8 +136,8 @@ impl World {
                 let wi = s.moved[i].dot(&normal).max(0.0);
                 let wj = (-s.moved[j].dot(&normal)).max(0.0);
                 let share_i = if wi + wj > 0.0 { wi / (wi + wj) } else { 0.5 };
-                self.pos[i] = self.pos[i] - normal * (overlap * share_i);
-                self.pos[j] = self.pos[j] + normal * (overlap * (1.0 - share_i));
+                self.pos[i] -= normal * (overlap * share_i);
+                self.pos[j] += normal * (overlap * (1.0 - share_i));
             }
             for &(i, k) in &s.near_walls {
                 let (i, k) = (i as usize, k as usize);
