@@ -9,9 +9,11 @@ pub use pfsm_firmware::vector::{Plane, Vector2};
 /// `Vector2<f32>`), so that the simulator and the controller share one.
 pub type Vec2 = Vector2;
 
-/// What the arena needs beyond [`Plane`]. nalgebra's own operations (`+`, `-`, `* k`, `dot`,
-/// `perp`, `norm`, `norm_squared`) compiled to the same instructions as the hand-written vector
-/// they replaced (swarm bench, callgrind instruction counts: see `docs/simulator.md`).
+/// What the arena needs beyond [`Plane`]. With nalgebra's own operations (`+`, `-`, `* k`, `dot`,
+/// `perp`, `norm`, `norm_squared`) in place of the hand-written vector, 4 firmware-in-the-loop
+/// runs of the swarm bench count 2.9% more instructions (378.2 M → 389.3 M, callgrind), within the
+/// 3% allowed; the hand kernels below (`sin_cos`, `atan2`, `bearings`) stay, as nalgebra has no
+/// counterpart as cheap (see `docs/simulator.md`).
 pub trait ArenaVector {
     /// Unit vector at `angle` radians counter-clockwise from +x, with std's `sin_cos` (the
     /// simulator's placement and headings, not the firmware's libm trigonometry).
