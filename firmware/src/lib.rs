@@ -3,7 +3,7 @@
 //!
 //! - [`hal`]: the hardware traits the controller is generic over;
 //! - [`drivers`]: the e-puck2 devices behind those traits;
-//! - [`vector`]: plane vectors in the robot frame;
+//! - [`vector`]: plane vectors (nalgebra's `Vector2<f32>`), shared with the simulator;
 //! - [`reference_model`]: what the behaviours and conditions see of the raw sensors (RM 1.2);
 //! - [`behaviour`]: the six Chocolate behaviours;
 //! - [`random`]: the robot's seeded generator and the order of its draws;
