@@ -21,7 +21,7 @@ use pfsm_shared::robot::{GROUND_SENSORS, PROXIMITY_SENSORS};
 use pfsm_shared::{Ground, Observation};
 
 use crate::hal::{InfraredReading, Packet, MAX_PACKETS};
-use crate::vector::Vector2;
+use crate::vector::{Plane as _, Vector2};
 
 /// Steps a packet stays in the attraction buffer after the step it was heard in.
 pub const PACKET_LIFETIME: u32 = 10;
@@ -145,19 +145,19 @@ impl ReferenceModel {
     fn sum(&self, values: &[f32; PROXIMITY_SENSORS]) -> Vector2 {
         let mut s = Vector2::ZERO;
         for (&v, &d) in values.iter().zip(self.directions.iter()) {
-            s = s + v * d;
+            s += v * d;
         }
         s
     }
 
     fn update_infrared(&mut self, ir: &InfraredReading) {
         let s = self.sum(&ir.proximity);
-        let length = s.length();
+        let length = s.norm();
         self.proximity = if length > 1.0 { (1.0 / length) * s } else { s };
 
         let seen = ir.light.iter().any(|&v| v > LIGHT_THRESHOLD);
         let s = self.sum(&ir.light);
-        let length = s.length();
+        let length = s.norm();
         self.light = if !seen {
             Vector2::ZERO
         } else if length > 0.0 {
@@ -244,7 +244,7 @@ impl ReferenceModel {
     pub fn attraction(&self, alpha: f32) -> Vector2 {
         let mut a = Vector2::ZERO;
         for b in &self.buffer {
-            a = a + (alpha / (1.0 + b.range_cm)) * b.direction;
+            a += (alpha / (1.0 + b.range_cm)) * b.direction;
         }
         a
     }
