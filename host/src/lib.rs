@@ -6,6 +6,7 @@ pub mod design;
 pub mod dump;
 pub mod episode;
 pub mod estimate;
+pub mod import;
 pub mod ope;
 pub mod report;
 pub mod reproduce;

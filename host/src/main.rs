@@ -27,6 +27,8 @@ enum Commands {
     Design(cli::design::DesignArgs),
     /// Decode a trace dump into JSON lines or CSV; damage is summarised on stderr.
     Decode(cli::decode::Args),
+    /// Turn other tools' traces (AutoMoDe's) into run dumps and a manifest.
+    Import(cli::import::Args),
     /// Make run dumps from real robots' dumps and a measured score.
     Run(cli::run::Args),
     /// Estimate a modified machine's swarm score from the run dumps of the machine that ran.
@@ -71,6 +73,7 @@ fn main() -> ExitCode {
         Commands::Simulate(args) => cli::simulate::run(args).map(|code| code as u8),
         Commands::Design(args) => cli::design::run(args).map(|code| code as u8),
         Commands::Decode(args) => cli::decode::run(args).map(|code| code as u8),
+        Commands::Import(args) => cli::import::run(args).map(|code| code as u8),
         Commands::Run(args) => cli::run::run(args).map(|code| code as u8),
         Commands::Estimate(args) => cli::estimate::run(args).map(|code| code as u8),
         Commands::Prune(args) => cli::prune::run(args).map(|code| code as u8),

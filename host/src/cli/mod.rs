@@ -4,6 +4,7 @@ pub mod decode;
 pub mod design;
 pub mod estimate;
 pub mod fsm;
+pub mod import;
 pub mod ope;
 pub mod prune;
 pub mod reproduce;
