@@ -1,5 +1,6 @@
 //! Library behind the `pfsm` binary: the binary parses arguments, this crate does the work.
 
+pub mod analyzer;
 pub mod campaign;
 pub mod cli;
 pub mod design;
