@@ -570,3 +570,47 @@ pub fn state_removal(
         episodes: history.episodes(),
     })
 }
+
+/// Which of the script's modes a target is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mode {
+    /// `-pa`: same states and transitions, other parameters.
+    ParameterChange,
+    /// `-ds K`: the behaviour without state K, nothing else changed.
+    StateRemoval(u8),
+}
+
+impl fmt::Display for Mode {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Mode::ParameterChange => write!(f, "parameter change (-pa)"),
+            Mode::StateRemoval(k) => write!(f, "removal of state {k} (-ds {k})"),
+        }
+    }
+}
+
+/// The script's estimate of `target` (the behaviour without state `removed`, or with other
+/// parameters) from the data set's episodes.
+pub fn estimate_target(
+    data: &Dataset,
+    target: &Machine,
+    removed: Option<u8>,
+) -> Result<(Mode, AnalyzerEstimate), AnalyzerError> {
+    let history = History::from_dataset(data);
+    match removed {
+        Some(k) => {
+            let plain = data.machine.without_state(k as usize).ok();
+            if plain.as_ref() != Some(target) {
+                return Err(AnalyzerError::NotComparable(
+                    "it removes a state or changes parameters, not both".into(),
+                ));
+            }
+            let e = state_removal(&history, &data.machine, k as usize)?;
+            Ok((Mode::StateRemoval(k), e))
+        }
+        None => {
+            let e = parameter_change(&history, &data.machine, target)?;
+            Ok((Mode::ParameterChange, e))
+        }
+    }
+}

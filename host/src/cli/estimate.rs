@@ -62,6 +62,7 @@ pub fn run(args: EstimateArgs) -> Result<i32> {
     let target = Target::new(&data.machine, &modification)?;
     let evidence = Evidence::new(&data);
     let result = estimate(&evidence, &target, args.likelihood);
+    let analyzer = crate::cli::analyzer::estimate(&data, &target);
     if args.data.json {
         let mut report = data_json(&data);
         report["target"] = json!(target.machine.to_string());
@@ -84,6 +85,7 @@ pub fn run(args: EstimateArgs) -> Result<i32> {
                 report["unsupported"] = unsupported_json(u);
             }
         }
+        crate::cli::analyzer::add_json(&mut report, &analyzer);
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
         let mut out = String::new();
@@ -105,6 +107,7 @@ pub fn run(args: EstimateArgs) -> Result<i32> {
                 );
             }
         }
+        crate::cli::analyzer::write(&mut out, &analyzer);
         print!("{out}");
     }
     Ok(if result.is_ok() { 0 } else { 1 })

@@ -1,5 +1,6 @@
 //! One module per subcommand of `pfsm`: arguments and output; the work is in the library.
 
+pub mod analyzer;
 pub mod decode;
 pub mod design;
 pub mod estimate;
