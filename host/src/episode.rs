@@ -280,6 +280,10 @@ pub struct Dataset {
     pub runs: Vec<RunRecord>,
     pub excluded: Vec<Excluded>,
     pub dumps: Vec<DumpReport>,
+    /// The firings name their destination only (imported AutoMoDe traces, whose manifest says
+    /// `"firings": "destination"`): a firing's probability is then that of reaching its
+    /// destination, summed over the state's transitions that lead there.
+    pub destination_firings: bool,
 }
 
 impl Dataset {
@@ -497,6 +501,7 @@ impl DatasetBuilder {
             runs: self.runs.into_values().map(|(r, _)| r).collect(),
             excluded: self.excluded,
             dumps: self.dumps,
+            destination_firings: false,
         })
     }
 }
@@ -653,7 +658,11 @@ pub fn load(files: &[PathBuf]) -> Result<Dataset, LoadError> {
     for path in files {
         builder.add_file(path)?;
     }
-    builder.finish()
+    let mut data = builder.finish()?;
+    data.destination_firings = files
+        .iter()
+        .any(|f| crate::import::destination_firings(f.parent().unwrap_or(Path::new("."))));
+    Ok(data)
 }
 
 /// Whether `state` can take `action` at `step`. With a random order and first success winning,

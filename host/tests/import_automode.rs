@@ -278,3 +278,56 @@ fn damaged_and_inconsistent_files_are_refused_and_nothing_is_written() {
     assert!(stderr.contains("already holds dumps"), "{stderr}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Two transitions of state 0 lead to state 1; with `--a 2` the printed one need not be the one
+/// taken. The step records the lowest transition to the destination that can fire, and the
+/// likelihood sums over both.
+#[test]
+fn firings_name_their_destination_and_the_likelihood_sums_over_it() {
+    let machine = "--nstates 2 --s0 0 --rwm0 5 --n0 2 --n0x0 0 --c0x0 0 --p0x0 0.5 --n0x1 0 --c0x1 5 --p0x1 0.2 --s1 1 --n1 1 --n1x0 0 --c1x0 5 --p1x0 0.3";
+    let text = "\
+Score 6
+--t 0 --s0 0 --n 0 --f 0.5 
+--t 1 --s1 1 --c1 1 1 0.2 --a 1 --n 0 --f 0.5 
+--t 2 --s1 1 --n 0 --f 0.5 
+--t 3 --s0 0 --c0 0 1 0.3 --a 1 --n 0 --f 1 
+--t 4 --s0 0 --n 0 --f 0 
+--t 5 --s1 1 --c1 1 1 0.2 --a 2 --n 0 --f 0 
+--t 6 --s1 1 --n 0 --f 0 
+";
+    let dir = scratch("destination");
+    let file = write(&dir, "run.txt", text);
+    let out = dir.join("dumps");
+    let (code, _, stderr) = import(&out, Some(machine), &[file]);
+    assert_eq!(code, 0, "{stderr}");
+    let o = out.display().to_string();
+    let (code, stdout, stderr) = pfsm(&["decode", &out.join("run-000000.bin").display().to_string()]);
+    assert_eq!(code, 0, "{stderr}");
+    let fired: Vec<serde_json::Value> = stdout
+        .lines()
+        .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
+        .filter(|v| v["kind"] == "step")
+        .map(|v| v["fired"].clone())
+        .collect();
+    // Tick 1 (grey): only the fixed-probability transition 1 can fire. Tick 5 (black): both
+    // were true and 1 is printed, but the lowest that can fire, 0, is recorded.
+    assert_eq!(fired[1], 1);
+    assert_eq!(fired[5], 0);
+
+    // Target: p0x1 0.2 → 0.4. Weight = (0.4 / 0.2) at tick 1 (grey: only transition 1), times
+    // P(reach 1) on black = 1 − (1 − 0.5)(1 − q1): 0.7 / 0.6 at tick 5; G = 6.
+    let (code, stdout, stderr) = pfsm(&["estimate", &o, "--set", "0.1.p=0.4", "--json"]);
+    assert_eq!(code, 0, "{stderr}");
+    let report: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    let ois = report["estimates"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|e| e["estimator"] == "episode-ois")
+        .unwrap()["score"]
+        .as_f64()
+        .unwrap();
+    let expected = 6.0 * (0.4 / 0.2) * (0.7 / 0.6);
+    assert!((ois - expected).abs() < 1e-9, "{ois} vs {expected}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

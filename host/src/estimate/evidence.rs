@@ -9,7 +9,9 @@
 use pfsm_shared::trace::Step;
 use pfsm_shared::{Action, Machine, MAX_STATES, MAX_TRANSITIONS};
 
-use super::likelihood::{unsupported_action, Context, Likelihood, Unsupported};
+use super::likelihood::{
+    ln_sum, same_destination, unsupported_action, Context, Likelihood, Unsupported,
+};
 use super::target::Target;
 use crate::episode::Dataset;
 
@@ -72,6 +74,8 @@ pub struct EpisodeWeights {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Evidence {
     pub behaviour: Machine,
+    /// Firings name their destination only ([`Dataset::destination_firings`]).
+    pub destination_firings: bool,
     /// Distinct contexts, with the (episode, step) of their first occurrence.
     contexts: Vec<(Context, usize, usize)>,
     /// Distinct (context, action) keys.
@@ -180,6 +184,7 @@ impl Evidence {
         }
         Evidence {
             behaviour: data.machine.clone(),
+            destination_firings: data.destination_firings,
             contexts,
             keys,
             counts,
@@ -223,8 +228,18 @@ impl Evidence {
         let mut ln_b = Vec::with_capacity(self.keys.len());
         let mut ratio = Vec::with_capacity(self.keys.len());
         for &(context, action) in &self.keys {
-            let b = likelihood.ln_behaviour(&self.behaviour, context, action);
-            let pi = likelihood.ln_target(target, context, action);
+            let (b, pi) = if self.destination_firings {
+                let same = same_destination(&self.behaviour, context, action);
+                (
+                    ln_sum(same.iter().map(|&a| likelihood.ln_behaviour(&self.behaviour, context, a))),
+                    ln_sum(same.iter().map(|&a| likelihood.ln_target(target, context, a))),
+                )
+            } else {
+                (
+                    likelihood.ln_behaviour(&self.behaviour, context, action),
+                    likelihood.ln_target(target, context, action),
+                )
+            };
             ln_b.push(b);
             ln_pi.push(pi);
             // Equal probabilities give exactly 0, so an unchanged key weighs exactly 1.

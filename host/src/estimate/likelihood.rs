@@ -97,6 +97,34 @@ impl fmt::Display for Likelihood {
     }
 }
 
+/// The actions that stand for `action` when firings name their destination only: every
+/// transition of the context's state leading where `action` leads (just `action` otherwise).
+pub fn same_destination(behaviour: &Machine, context: Context, action: Action) -> Vec<Action> {
+    let (Action::Take(k), Some(state)) = (action, behaviour.state(context.state() as usize)) else {
+        return vec![action];
+    };
+    let Some(to) = state.transitions.get(k as usize).map(|t| t.destination) else {
+        return vec![action];
+    };
+    (0..state.transitions.len() as u8)
+        .filter(|&j| state.transitions[j as usize].destination == to)
+        .map(Action::Take)
+        .collect()
+}
+
+/// ln Σ e^x over log probabilities (−∞ for none or all −∞); a single term is returned as it is.
+pub fn ln_sum(terms: impl Iterator<Item = f64>) -> f64 {
+    let terms: Vec<f64> = terms.collect();
+    if let [one] = terms[..] {
+        return one;
+    }
+    let top = terms.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if top == f64::NEG_INFINITY {
+        return top;
+    }
+    top + terms.iter().map(|x| (x - top).exp()).sum::<f64>().ln()
+}
+
 /// An action the target takes where the behaviour never does: the traces cannot speak for it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Unsupported {
