@@ -596,20 +596,29 @@ pub fn estimate_target(
     target: &Machine,
     removed: Option<u8>,
 ) -> Result<(Mode, AnalyzerEstimate), AnalyzerError> {
-    let history = History::from_dataset(data);
+    estimate_history(&History::from_dataset(data), &data.machine, target, removed)
+}
+
+/// [`estimate_target`] on a history built once ([`History::from_dataset`]) for many targets.
+pub fn estimate_history(
+    history: &History,
+    behaviour: &Machine,
+    target: &Machine,
+    removed: Option<u8>,
+) -> Result<(Mode, AnalyzerEstimate), AnalyzerError> {
     match removed {
         Some(k) => {
-            let plain = data.machine.without_state(k as usize).ok();
+            let plain = behaviour.without_state(k as usize).ok();
             if plain.as_ref() != Some(target) {
                 return Err(AnalyzerError::NotComparable(
                     "it removes a state or changes parameters, not both".into(),
                 ));
             }
-            let e = state_removal(&history, &data.machine, k as usize)?;
+            let e = state_removal(history, behaviour, k as usize)?;
             Ok((Mode::StateRemoval(k), e))
         }
         None => {
-            let e = parameter_change(&history, &data.machine, target)?;
+            let e = parameter_change(history, behaviour, target)?;
             Ok((Mode::ParameterChange, e))
         }
     }

@@ -12,8 +12,8 @@ use crate::estimate::Target;
 use crate::estimate::{estimate, Method};
 use crate::stats::mann_whitney;
 
-/// The estimators compared: the paper's three, each WIS/PWIS also with the original analyzer's
-/// likelihood, and OIS.
+/// The estimators compared: the paper's three, the original analyzer's WIS and PWIS (the
+/// script ported, [`crate::analyzer`]), and OIS.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
 pub enum Estimator {
     Naive,
@@ -68,7 +68,11 @@ pub struct Estimated {
 }
 
 /// Every estimator on one modified machine.
-pub fn estimates(evidence: &Evidence, modified: &Modified) -> Vec<Estimated> {
+pub fn estimates(
+    evidence: &Evidence,
+    history: &crate::analyzer::History,
+    modified: &Modified,
+) -> Vec<Estimated> {
     let target = match Target::new(&evidence.behaviour, &modified.modification) {
         Ok(t) => t,
         Err(e) => {
@@ -84,17 +88,33 @@ pub fn estimates(evidence: &Evidence, modified: &Modified) -> Vec<Estimated> {
         }
     };
     let exact = estimate(evidence, &target, Likelihood::Exact);
-    let analyzer = estimate(evidence, &target, Likelihood::Analyzer);
+    let analyzer = crate::analyzer::estimate_history(
+        history,
+        &evidence.behaviour,
+        &target.machine,
+        target.removed,
+    );
     Estimator::ALL
         .iter()
         .map(|&estimator| {
             let (method, likelihood) = estimator.method();
-            let run = if likelihood == Likelihood::Exact {
-                &exact
-            } else {
-                &analyzer
-            };
-            match run {
+            if likelihood == Likelihood::Analyzer {
+                let score = match &analyzer {
+                    Ok((_, e)) if method == Method::Wis => Ok(e.wis),
+                    Ok((_, e)) => Ok(e.pwis),
+                    Err(why) => Err(why.to_string()),
+                };
+                return Estimated {
+                    estimator,
+                    score: score.and_then(|v| {
+                        v.is_finite()
+                            .then_some(v)
+                            .ok_or_else(|| format!("the analyzer gives {v}"))
+                    }),
+                    effective_sample_size: None,
+                };
+            }
+            match &exact {
                 Ok(estimation) => {
                     let e = estimation.get(method);
                     Estimated {

@@ -205,7 +205,9 @@ pub fn run(
     progress.stage("estimating", subjects.len() as u64);
     let mut cases = Vec::new();
     for s in &subjects {
-        let evidence = Evidence::new(&s.load()?);
+        let data = s.load()?;
+        let evidence = Evidence::new(&data);
+        let history = crate::analyzer::History::from_dataset(&data);
         let modified = modifications::prunings(s.index, &s.machine)
             .into_iter()
             .chain(modifications::variations(
@@ -214,7 +216,7 @@ pub fn run(
                 seeds.variation,
             ));
         for m in modified {
-            let estimates = experiment::estimates(&evidence, &m);
+            let estimates = experiment::estimates(&evidence, &history, &m);
             cases.push(Case::new(m, estimates));
         }
         progress.tick();
