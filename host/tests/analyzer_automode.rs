@@ -91,3 +91,45 @@ fn the_imported_dumps_give_the_same_numbers() {
     let e = state_removal(&history, &m, 1).unwrap();
     assert_eq!(row(&e), ["25.300", "25.978", "9247.656", "21.025", "7484.473"]);
 }
+
+/// A three-state machine whose removals deactivate transitions and search indirect paths.
+const THREE: &str = "--nstates 3 --s0 0 --rwm0 5 --n0 2 --n0x0 0 --c0x0 0 --p0x0 0.5 --n0x1 1 --c0x1 5 --p0x1 0.05 --s1 2 --n1 2 --n1x0 0 --c1x0 2 --p1x0 0.3 --n1x1 1 --c1x1 1 --p1x1 0.2 --s2 1 --n2 1 --n2x0 0 --c2x0 5 --p2x0 0.1";
+
+/// `host/tests/data/automode-three-states.log.gz`: three runs of [`THREE`] (10 robots, 1200
+/// steps, `pfsm simulate --runs 3 --seed 11 --robots 10 --length 1200steps`) written in
+/// AutoMoDe's text format (`--a 1`, `<p>` = β) as an analyzer log file. The expected numbers are
+/// what the original script (commit 1875adb, Python 3, gmpy2 2.3) prints for `-ds 0`, `-ds 1`,
+/// `-ds 2` and `-pa` with p0x1 0.05 → 0.15 and p1x0 0.3 → 0.6: rounded to 3 decimals, so equal
+/// to the printed float exactly.
+#[test]
+fn other_machines_give_the_scripts_numbers_too() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/automode-three-states.log.gz");
+    let log = automode::parse(&path, &automode::read_text(&path).unwrap()).unwrap();
+    let m = machine(THREE);
+    assert_eq!(log.machine.as_ref().map(|(m, _)| m), Some(&m));
+    let history = History::from_logs(std::slice::from_ref(&log), 3);
+    assert_eq!(history.episodes(), 30);
+    let round3 = |x: f64| (x * 1000.0).round() / 1000.0;
+    let check = |e: &AnalyzerEstimate, expected: [f64; 5], useful: usize| {
+        let got = [e.original, e.wis, e.ois, e.pwis, e.pois];
+        for (g, x) in got.iter().zip(expected) {
+            let g = if x.abs() < 1e6 { round3(*g) } else { *g };
+            assert!(g == x || (g - x).abs() <= 1e-15 * x.abs(), "{got:?} vs {expected:?}");
+        }
+        assert_eq!(e.useful, useful);
+    };
+    let scripts = [
+        ([6.667, 3.0, 8.800491069305454e97, 2.18, 6.394869578763454e97], 10),
+        ([6.667, 6.614, 3.521, 6.555, 3.489], 30),
+        ([6.667, 3.0, 8.80049106930545e97, 3.82, 1.120611255984745e98], 10),
+    ];
+    for (k, (expected, useful)) in scripts.into_iter().enumerate() {
+        check(&state_removal(&history, &m, k).unwrap(), expected, useful);
+    }
+    let target = machine(&THREE.replace("--p0x1 0.05", "--p0x1 0.15").replace("--p1x0 0.3", "--p1x0 0.6"));
+    check(
+        &parameter_change(&history, &m, &target).unwrap(),
+        [6.667, 6.613, 7.7892142585988448e20, 6.003, 7.0707327494215801e20],
+        30,
+    );
+}

@@ -6,8 +6,7 @@
 //! It is deliberately not the project's estimator: only recorded firings enter the weights,
 //! probabilities are "reach the next state" with pre-emption ignored, the removal weight uses
 //! the logged `<p>` and `--a`, sums divide by every state, denominators run over every episode,
-//! a zero behaviour probability is replaced by 1. `docs/automode-import.md` lists the quirks;
-//! `/work/shared/docs/estimation.md` §7 (a copy of which the docs summarise) writes it out.
+//! a zero behaviour probability is replaced by 1. `docs/automode-import.md` lists the quirks.
 
 mod machine;
 mod wide;
