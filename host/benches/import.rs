@@ -68,9 +68,32 @@ fn main() {
     });
     let mb = bytes as f64 / 1e6;
     let rate = |d: Duration| mb / d.as_secs_f64();
-    println!("trace text: {mb:.2} MB in {} files, {} lines", files.len(), texts.iter().map(|t| t.iter().filter(|&&b| b == b'\n').count()).sum::<usize>());
-    println!("parse               {:>8.2} ms  {:>7.1} MB/s", parse.as_secs_f64() * 1e3, rate(parse));
-    println!("check               {:>8.2} ms  {:>7.1} MB/s", check.as_secs_f64() * 1e3, rate(check));
-    println!("parse + check       {:>8.2} ms  {:>7.1} MB/s  (target ≥ 50 MB/s)", both.as_secs_f64() * 1e3, rate(both));
-    println!("gunzip (apart)      {:>8.2} ms  {:>7.1} MB/s of text", gunzip.as_secs_f64() * 1e3, rate(gunzip));
+    println!(
+        "trace text: {mb:.2} MB in {} files, {} lines",
+        files.len(),
+        texts
+            .iter()
+            .map(|t| t.iter().filter(|&&b| b == b'\n').count())
+            .sum::<usize>()
+    );
+    println!(
+        "parse               {:>8.2} ms  {:>7.1} MB/s",
+        parse.as_secs_f64() * 1e3,
+        rate(parse)
+    );
+    println!(
+        "check               {:>8.2} ms  {:>7.1} MB/s",
+        check.as_secs_f64() * 1e3,
+        rate(check)
+    );
+    println!(
+        "parse + check       {:>8.2} ms  {:>7.1} MB/s  (target ≥ 50 MB/s)",
+        both.as_secs_f64() * 1e3,
+        rate(both)
+    );
+    println!(
+        "gunzip (apart)      {:>8.2} ms  {:>7.1} MB/s of text",
+        gunzip.as_secs_f64() * 1e3,
+        rate(gunzip)
+    );
 }

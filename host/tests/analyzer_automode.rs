@@ -56,7 +56,10 @@ fn parameter_change_prints_the_scripts_numbers() {
 fn state_removal_prints_the_scripts_numbers() {
     let history = History::from_logs(&logs(), 2);
     let e = state_removal(&history, &machine(CANONICAL), 1).unwrap();
-    assert_eq!(row(&e), ["25.300", "25.978", "9247.656", "21.025", "7484.473"]);
+    assert_eq!(
+        row(&e),
+        ["25.300", "25.978", "9247.656", "21.025", "7484.473"]
+    );
 }
 
 #[test]
@@ -81,7 +84,7 @@ fn the_imported_dumps_give_the_same_numbers() {
         control_period_ms: 100,
     };
     pfsm_host::import::write(&dir, &m, &runs, &how).unwrap();
-    let files = pfsm_host::dump::expand(&[dir.clone()]).unwrap();
+    let files = pfsm_host::dump::expand(std::slice::from_ref(&dir)).unwrap();
     let data = pfsm_host::episode::load(&files).unwrap();
     let _ = std::fs::remove_dir_all(&dir);
     let history = History::from_dataset(&data);
@@ -89,7 +92,15 @@ fn the_imported_dumps_give_the_same_numbers() {
     let e = parameter_change(&history, &m, &p0x0_074()).unwrap();
     assert_eq!(row(&e), ["25.300", "26.347", "41.329", "25.380", "39.812"]);
     let e = state_removal(&history, &m, 1).unwrap();
-    assert_eq!(row(&e), ["25.300", "25.978", "9247.656", "21.025", "7484.473"]);
+    assert_eq!(
+        row(&e),
+        ["25.300", "25.978", "9247.656", "21.025", "7484.473"]
+    );
+}
+
+/// A number as the script printed it (gmpy2 prints 17 digits).
+fn printed_by_script(text: &str) -> f64 {
+    text.parse().unwrap()
 }
 
 /// A three-state machine whose removals deactivate transitions and search indirect paths.
@@ -103,7 +114,8 @@ const THREE: &str = "--nstates 3 --s0 0 --rwm0 5 --n0 2 --n0x0 0 --c0x0 0 --p0x0
 /// to the printed float exactly.
 #[test]
 fn other_machines_give_the_scripts_numbers_too() {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/automode-three-states.log.gz");
+    let path =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/automode-three-states.log.gz");
     let log = automode::parse(&path, &automode::read_text(&path).unwrap()).unwrap();
     let m = machine(THREE);
     assert_eq!(log.machine.as_ref().map(|(m, _)| m), Some(&m));
@@ -114,22 +126,41 @@ fn other_machines_give_the_scripts_numbers_too() {
         let got = [e.original, e.wis, e.ois, e.pwis, e.pois];
         for (g, x) in got.iter().zip(expected) {
             let g = if x.abs() < 1e6 { round3(*g) } else { *g };
-            assert!(g == x || (g - x).abs() <= 1e-15 * x.abs(), "{got:?} vs {expected:?}");
+            assert!(
+                g == x || (g - x).abs() <= 1e-15 * x.abs(),
+                "{got:?} vs {expected:?}"
+            );
         }
         assert_eq!(e.useful, useful);
     };
     let scripts = [
-        ([6.667, 3.0, 8.800491069305454e97, 2.18, 6.394869578763454e97], 10),
+        (
+            [6.667, 3.0, 8.800491069305454e97, 2.18, 6.394869578763454e97],
+            10,
+        ),
         ([6.667, 6.614, 3.521, 6.555, 3.489], 30),
-        ([6.667, 3.0, 8.80049106930545e97, 3.82, 1.120611255984745e98], 10),
+        (
+            [6.667, 3.0, 8.80049106930545e97, 3.82, 1.120611255984745e98],
+            10,
+        ),
     ];
     for (k, (expected, useful)) in scripts.into_iter().enumerate() {
         check(&state_removal(&history, &m, k).unwrap(), expected, useful);
     }
-    let target = machine(&THREE.replace("--p0x1 0.05", "--p0x1 0.15").replace("--p1x0 0.3", "--p1x0 0.6"));
+    let target = machine(
+        &THREE
+            .replace("--p0x1 0.05", "--p0x1 0.15")
+            .replace("--p1x0 0.3", "--p1x0 0.6"),
+    );
     check(
         &parameter_change(&history, &m, &target).unwrap(),
-        [6.667, 6.613, 7.7892142585988448e20, 6.003, 7.0707327494215801e20],
+        [
+            6.667,
+            6.613,
+            printed_by_script("7.7892142585988448e+20"),
+            6.003,
+            printed_by_script("7.0707327494215801e+20"),
+        ],
         30,
     );
 }

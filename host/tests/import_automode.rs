@@ -68,8 +68,14 @@ fn the_canonical_runs_import_and_every_command_reads_them() {
     let out = dir.join("dumps");
     let (code, stdout, stderr) = import(&out, Some(CANONICAL), &shared_traces());
     assert_eq!(code, 0, "{stderr}");
-    assert!(stdout.contains("10 runs, 200 episodes, mean score 25.3000"), "{stdout}");
-    assert!(stdout.contains("state 0   218877 ticks (91.2 %), 262 firings"), "{stdout}");
+    assert!(
+        stdout.contains("10 runs, 200 episodes, mean score 25.3000"),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains("state 0   218877 ticks (91.2 %), 262 firings"),
+        "{stdout}"
+    );
     assert!(stdout.contains("(8.8 %), 247 firings"), "{stdout}");
     let manifest: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
@@ -104,10 +110,15 @@ fn the_canonical_runs_import_and_every_command_reads_them() {
     assert_eq!(printed("analyzer-pois"), "39.812");
     // ARGoS measures 25.57 for this machine: the project's PWIS is closer than any analyzer row.
     let truth = 25.57;
-    let analyzer_best = ["analyzer-wis", "analyzer-ois", "analyzer-pwis", "analyzer-pois"]
-        .map(|n| (score(n) - truth).abs())
-        .into_iter()
-        .fold(f64::INFINITY, f64::min);
+    let analyzer_best = [
+        "analyzer-wis",
+        "analyzer-ois",
+        "analyzer-pwis",
+        "analyzer-pois",
+    ]
+    .map(|n| (score(n) - truth).abs())
+    .into_iter()
+    .fold(f64::INFINITY, f64::min);
     assert!((score("pwis") - truth).abs() < analyzer_best);
 
     let (code, stdout, _) = pfsm(&["estimate", &o, "--remove-state", "1"]);
@@ -146,12 +157,16 @@ fn a_log_file_with_its_machine_and_several_runs_gzipped() {
     let out = dir.join("dumps");
     let (code, stdout, stderr) = import(&out, None, &[path.display().to_string()]);
     assert_eq!(code, 0, "{stderr}");
-    assert!(stdout.contains("2 runs, 4 episodes, mean score 4.0000"), "{stdout}");
+    assert!(
+        stdout.contains("2 runs, 4 episodes, mean score 4.0000"),
+        "{stdout}"
+    );
     let manifest: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
     assert_eq!(manifest["runs"][0]["seed"], 7);
     assert_eq!(manifest["runs"][1]["seed"], 8);
-    let (code, stdout, stderr) = pfsm(&["decode", &out.join("run-000000.bin").display().to_string()]);
+    let (code, stdout, stderr) =
+        pfsm(&["decode", &out.join("run-000000.bin").display().to_string()]);
     assert_eq!(code, 0, "{stderr}");
     // Robot 0: step 2 is evaluated in state 0 and fires transition 0; step 3 enters state 1.
     let steps: Vec<serde_json::Value> = stdout
@@ -221,7 +236,10 @@ fn damaged_and_inconsistent_files_are_refused_and_nothing_is_written() {
         ),
         (
             "a firing the logged floor forbids",
-            RUN.replace("--t 2 --s1 2 --c0 0 1 0.54 --a 1 --n 0 --f 0 ", "--t 2 --s1 2 --c0 0 1 0.54 --a 1 --n 0 --f 1 "),
+            RUN.replace(
+                "--t 2 --s1 2 --c0 0 1 0.54 --a 1 --n 0 --f 0 ",
+                "--t 2 --s1 2 --c0 0 1 0.54 --a 1 --n 0 --f 1 ",
+            ),
             ":5: state 0 cannot reach state 1 on white floor",
         ),
         (
@@ -229,7 +247,11 @@ fn damaged_and_inconsistent_files_are_refused_and_nothing_is_written() {
             format!("{RUN}Score 4\n[INFO] done\n"),
             ":13: this run has no trace lines",
         ),
-        ("no run at all", "[INFO] nothing\n".to_string(), ": no run in this file"),
+        (
+            "no run at all",
+            "[INFO] nothing\n".to_string(),
+            ": no run in this file",
+        ),
         (
             "an unrecognised line",
             RUN.replace("Score 3\n", "Score 3\nhello\n"),
@@ -255,17 +277,27 @@ fn damaged_and_inconsistent_files_are_refused_and_nothing_is_written() {
     let out = dir.join("out");
     let (code, _, stderr) = import(&out, Some(CANONICAL), &[bad.display().to_string()]);
     assert_eq!(code, 2);
-    assert!(stderr.contains("gzip content cannot be decompressed"), "{stderr}");
+    assert!(
+        stderr.contains("gzip content cannot be decompressed"),
+        "{stderr}"
+    );
     assert!(!out.exists());
 
     // The machine given twice, differently; and not at all.
-    let log = write(&dir, "log.txt", &format!("--fsm-config 0 {CANONICAL}\n{RUN}"));
+    let log = write(
+        &dir,
+        "log.txt",
+        &format!("--fsm-config 0 {CANONICAL}\n{RUN}"),
+    );
     let other = CANONICAL.replace("0.54", "0.5");
     let (code, _, stderr) = import(&out, Some(&other), &[log]);
     assert_eq!(code, 2);
-    assert!(stderr.contains("differs from the one given by --fsm"), "{stderr}");
+    assert!(
+        stderr.contains("differs from the one given by --fsm"),
+        "{stderr}"
+    );
     let plain = write(&dir, "plain.txt", RUN);
-    let (code, _, stderr) = import(&out, None, &[plain.clone()]);
+    let (code, _, stderr) = import(&out, None, std::slice::from_ref(&plain));
     assert_eq!(code, 2);
     assert!(stderr.contains("no machine"), "{stderr}");
     assert!(!out.exists());
@@ -301,7 +333,8 @@ Score 6
     let (code, _, stderr) = import(&out, Some(machine), &[file]);
     assert_eq!(code, 0, "{stderr}");
     let o = out.display().to_string();
-    let (code, stdout, stderr) = pfsm(&["decode", &out.join("run-000000.bin").display().to_string()]);
+    let (code, stdout, stderr) =
+        pfsm(&["decode", &out.join("run-000000.bin").display().to_string()]);
     assert_eq!(code, 0, "{stderr}");
     let fired: Vec<serde_json::Value> = stdout
         .lines()

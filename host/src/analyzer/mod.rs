@@ -198,7 +198,10 @@ impl History {
                     x.visits[after] += 1;
                 }
                 if let Some(k) = step.fired {
-                    let p = firing_probability(&state.transitions[k as usize].condition, step.observation);
+                    let p = firing_probability(
+                        &state.transitions[k as usize].condition,
+                        step.observation,
+                    );
                     let o = step.observation;
                     e.fire(after, k as usize, p, 1, o.neighbours, o.ground);
                 }
@@ -221,7 +224,12 @@ impl History {
         let mut v = vec![0.0; self.states];
         let mut vp = vec![0.0; self.states];
         for x in &self.experiments {
-            for (s, (a, b)) in x.values().into_iter().zip(x.proportional_values()).enumerate() {
+            for (s, (a, b)) in x
+                .values()
+                .into_iter()
+                .zip(x.proportional_values())
+                .enumerate()
+            {
                 v[s] += a;
                 vp[s] += b;
             }
@@ -304,13 +312,17 @@ fn fails(e: OutOfRange) -> AnalyzerError {
 /// Whether `target` is `behaviour` with other parameters only (`-pa` compares such machines).
 pub fn same_structure(behaviour: &Machine, target: &Machine) -> bool {
     behaviour.len() == target.len()
-        && behaviour.states().iter().zip(target.states()).all(|(a, b)| {
-            a.behaviour.id() == b.behaviour.id()
-                && a.transitions.len() == b.transitions.len()
-                && a.transitions.iter().zip(&b.transitions).all(|(x, y)| {
-                    x.destination == y.destination && x.condition.id() == y.condition.id()
-                })
-        })
+        && behaviour
+            .states()
+            .iter()
+            .zip(target.states())
+            .all(|(a, b)| {
+                a.behaviour.id() == b.behaviour.id()
+                    && a.transitions.len() == b.transitions.len()
+                    && a.transitions.iter().zip(&b.transitions).all(|(x, y)| {
+                        x.destination == y.destination && x.condition.id() == y.condition.id()
+                    })
+            })
 }
 
 /// `-pa --newfsm-config target`: per episode ρ = Π π/μ over its recorded firings, with
@@ -353,23 +365,23 @@ pub fn parameter_change(
                     pi = new.reach(prev, state, nb, g).map_err(fails)?;
                 }
                 if mu != pi {
-                    rho = rho.mul(Wide::from_f64(pi)).div(Wide::from_f64(mu));
+                    rho = rho * Wide::from_f64(pi) / Wide::from_f64(mu);
                 }
             }
             for s in 0..n {
                 if first[s] {
                     let share = f64::from(e.time_in[s]) / f64::from(x.ticks) * r;
-                    xp[s] = xp[s].add(rho.mul(Wide::from_f64(share)));
-                    xw[s] = xw[s].add(rho.mul(Wide::from_f64(r)));
+                    xp[s] = xp[s] + rho * Wide::from_f64(share);
+                    xw[s] = xw[s] + rho * Wide::from_f64(r);
                 }
-                xd[s] = xd[s].add(rho);
+                xd[s] = xd[s] + rho;
             }
             useful += 1;
         }
         for s in 0..n {
-            wis[s] = wis[s].add(xw[s]);
-            den[s] = den[s].add(xd[s]);
-            pwis[s] = pwis[s].add(xp[s]);
+            wis[s] = wis[s] + xw[s];
+            den[s] = den[s] + xd[s];
+            pwis[s] = pwis[s] + xp[s];
         }
     }
     let eps = history.episodes() as f64;
@@ -380,15 +392,15 @@ pub fn parameter_change(
     let mut wis_states = Vec::with_capacity(n);
     let mut pwis_states = Vec::with_capacity(n);
     for s in 0..n {
-        ois_states.push(wis[s].div(Wide::from_f64(eps)).to_f64());
-        pois_states.push(pwis[s].div(Wide::from_f64(eps)).to_f64());
+        ois_states.push((wis[s] / Wide::from_f64(eps)).to_f64());
+        pois_states.push((pwis[s] / Wide::from_f64(eps)).to_f64());
         let d = if den[s].is_zero() {
             Wide::from_f64(1.0)
         } else {
             den[s]
         };
-        wis_states.push(wis[s].div(d).to_f64());
-        pwis_states.push(pwis[s].div(d).to_f64());
+        wis_states.push((wis[s] / d).to_f64());
+        pwis_states.push((pwis[s] / d).to_f64());
     }
     let original = values[0] * (eps / runs);
     let mut wis_total = 0.0;
@@ -490,7 +502,9 @@ fn removal_pass(
             if s != removed && first[s] {
                 acc[s] += match pass {
                     Pass::Plain => ratio * r,
-                    Pass::Proportional => ratio * (f64::from(e.time_in[s]) / f64::from(x.ticks) * r),
+                    Pass::Proportional => {
+                        ratio * (f64::from(e.time_in[s]) / f64::from(x.ticks) * r)
+                    }
                 };
             }
             acc_is[s] += ratio;

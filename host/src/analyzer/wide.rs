@@ -45,7 +45,11 @@ impl Wide {
         let (m, e) = split(mantissa);
         Wide {
             mantissa: m,
-            exponent: if m == 0.0 || !m.is_finite() { 0 } else { exponent + e },
+            exponent: if m == 0.0 || !m.is_finite() {
+                0
+            } else {
+                exponent + e
+            },
         }
     }
 
@@ -58,17 +62,23 @@ impl Wide {
         scale(self.mantissa, self.exponent)
     }
 
-    pub fn mul(self, other: Wide) -> Wide {
-        Wide::normal(self.mantissa * other.mantissa, self.exponent + other.exponent)
+    fn times(self, other: Wide) -> Wide {
+        Wide::normal(
+            self.mantissa * other.mantissa,
+            self.exponent + other.exponent,
+        )
     }
 
-    pub fn div(self, other: Wide) -> Wide {
-        Wide::normal(self.mantissa / other.mantissa, self.exponent - other.exponent)
+    fn over(self, other: Wide) -> Wide {
+        Wide::normal(
+            self.mantissa / other.mantissa,
+            self.exponent - other.exponent,
+        )
     }
 
     /// The correctly rounded sum: the smaller operand, aligned to the larger, is exact unless it
     /// lies far below half an ulp of the larger, where it cannot change the result.
-    pub fn add(self, other: Wide) -> Wide {
+    fn plus(self, other: Wide) -> Wide {
         if self.mantissa == 0.0 {
             return other;
         }
@@ -92,6 +102,27 @@ impl Wide {
     }
 }
 
+impl std::ops::Mul for Wide {
+    type Output = Wide;
+    fn mul(self, other: Wide) -> Wide {
+        self.times(other)
+    }
+}
+
+impl std::ops::Div for Wide {
+    type Output = Wide;
+    fn div(self, other: Wide) -> Wide {
+        self.over(other)
+    }
+}
+
+impl std::ops::Add for Wide {
+    type Output = Wide;
+    fn add(self, other: Wide) -> Wide {
+        self.plus(other)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -102,7 +133,7 @@ mod tests {
         for &a in &xs {
             for &b in &xs {
                 let (wa, wb) = (Wide::from_f64(a), Wide::from_f64(b));
-                for (w, x) in [(wa.mul(wb), a * b), (wa.div(wb), a / b), (wa.add(wb), a + b)] {
+                for (w, x) in [(wa * wb, a * b), (wa / wb, a / b), (wa + wb, a + b)] {
                     if x.is_finite() && x.abs() >= f64::MIN_POSITIVE {
                         assert_eq!(w.to_f64(), x, "{a} {b}");
                     }
@@ -115,12 +146,15 @@ mod tests {
     fn keeps_what_a_double_loses() {
         let mut w = Wide::from_f64(1.0);
         for _ in 0..2000 {
-            w = w.mul(Wide::from_f64(1e10));
+            w = w * Wide::from_f64(1e10);
         }
         for _ in 0..2000 {
-            w = w.div(Wide::from_f64(1e10));
+            w = w / Wide::from_f64(1e10);
         }
         assert!((w.to_f64() - 1.0).abs() < 1e-9);
-        assert_eq!(Wide::from_f64(1e300).mul(Wide::from_f64(1e300)).to_f64(), f64::INFINITY);
+        assert_eq!(
+            (Wide::from_f64(1e300) * Wide::from_f64(1e300)).to_f64(),
+            f64::INFINITY
+        );
     }
 }

@@ -10,13 +10,19 @@ use crate::episode::Dataset;
 use crate::estimate::Target;
 
 /// The analyzer's estimate of the target.
-pub fn estimate(data: &Dataset, target: &Target) -> Result<(Mode, AnalyzerEstimate), AnalyzerError> {
+pub fn estimate(
+    data: &Dataset,
+    target: &Target,
+) -> Result<(Mode, AnalyzerEstimate), AnalyzerError> {
     estimate_target(data, &target.machine, target.removed)
 }
 
 /// The analyzer's block of the text report.
 pub fn write(out: &mut String, result: &Result<(Mode, AnalyzerEstimate), AnalyzerError>) {
-    let _ = writeln!(out, "\nanalyzer (Fed984/AutoMoDeFSMAnalysis, its model and quirks)");
+    let _ = writeln!(
+        out,
+        "\nanalyzer (Fed984/AutoMoDeFSMAnalysis, its model and quirks)"
+    );
     match result {
         Ok((mode, e)) => {
             let _ = writeln!(

@@ -103,7 +103,12 @@ fn automode_import(args: AutomodeArgs) -> Result<i32> {
 
 /// What was imported: runs, episodes, mean score, and per state its share of ticks and its
 /// firings (counted as the analyzer counts them).
-pub fn summary(machine: &Machine, runs: &[ImportedRun], activity: &Activity, out: &std::path::Path) -> String {
+pub fn summary(
+    machine: &Machine,
+    runs: &[ImportedRun],
+    activity: &Activity,
+    out: &std::path::Path,
+) -> String {
     let episodes: usize = runs.iter().map(|r| r.robots.len()).sum();
     let mean = runs.iter().map(|r| r.score).sum::<f64>() / runs.len() as f64;
     let mut s = String::new();

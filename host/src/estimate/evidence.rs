@@ -231,8 +231,14 @@ impl Evidence {
             let (b, pi) = if self.destination_firings {
                 let same = same_destination(&self.behaviour, context, action);
                 (
-                    ln_sum(same.iter().map(|&a| likelihood.ln_behaviour(&self.behaviour, context, a))),
-                    ln_sum(same.iter().map(|&a| likelihood.ln_target(target, context, a))),
+                    ln_sum(
+                        same.iter()
+                            .map(|&a| likelihood.ln_behaviour(&self.behaviour, context, a)),
+                    ),
+                    ln_sum(
+                        same.iter()
+                            .map(|&a| likelihood.ln_target(target, context, a)),
+                    ),
                 )
             } else {
                 (

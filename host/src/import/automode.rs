@@ -246,7 +246,9 @@ fn trace_line(text: &[u8], line: u32) -> Result<(u32, Tick), String> {
             let a = expect(&mut f, "--a")?;
             true_conditions = integer(a, 255, "number of true conditions")? as u8;
             if true_conditions == 0 {
-                return Err("`--a 0`: a transition fired, so at least one condition was true".into());
+                return Err(
+                    "`--a 0`: a transition fired, so at least one condition was true".into(),
+                );
             }
         }
         firing = Some(Firing {
@@ -258,7 +260,10 @@ fn trace_line(text: &[u8], line: u32) -> Result<(u32, Tick), String> {
     let neighbours = integer(expect(&mut f, "--n")?, 255, "neighbour count")? as u8;
     let ground = ground(expect(&mut f, "--f")?)?;
     if let Some(extra) = f.next() {
-        return Err(format!("unexpected `{}` after the ground value", show(extra)));
+        return Err(format!(
+            "unexpected `{}` after the ground value",
+            show(extra)
+        ));
     }
     Ok((
         tick,
@@ -275,7 +280,11 @@ fn trace_line(text: &[u8], line: u32) -> Result<(u32, Tick), String> {
 
 /// The machine of a `--fsm-config [<id>] <machine>` line.
 fn config_line(text: &str) -> Result<(Machine, String), String> {
-    let rest = text.trim().strip_prefix("--fsm-config").unwrap_or("").trim();
+    let rest = text
+        .trim()
+        .strip_prefix("--fsm-config")
+        .unwrap_or("")
+        .trim();
     let rest = match rest.split_once(char::is_whitespace) {
         Some((id, tail)) if !id.starts_with("--") => tail.trim(),
         _ => rest,
@@ -313,7 +322,10 @@ fn close(open: Open) -> Result<Run, (u32, String)> {
     if run.robots.len() > usize::from(u16::MAX) {
         return Err((
             run.score_line,
-            format!("{} robots: at most 65535 fit the trace format", run.robots.len()),
+            format!(
+                "{} robots: at most 65535 fit the trace format",
+                run.robots.len()
+            ),
         ));
     }
     Ok(run)
@@ -345,8 +357,12 @@ pub fn parse(path: &Path, text: &[u8]) -> Result<Log, ImportError> {
                     "trace line outside a run: no `Score` line before it".into(),
                 ));
             };
-            let (tick, parsed) =
-                trace_line(line, at).map_err(|why| fail(at, format!("malformed trace line ({why}); a trace line is {LINE_SHAPE}")))?;
+            let (tick, parsed) = trace_line(line, at).map_err(|why| {
+                fail(
+                    at,
+                    format!("malformed trace line ({why}); a trace line is {LINE_SHAPE}"),
+                )
+            })?;
             match (o.last, tick) {
                 (_, 0) => o.run.robots.push(Block::default()),
                 (Some(last), t) if Some(t) == last.checked_add(1) => {}
@@ -369,7 +385,10 @@ pub fn parse(path: &Path, text: &[u8]) -> Result<Log, ImportError> {
             if let Some(block) = o.run.robots.last_mut() {
                 block.ticks.push(parsed);
             }
-        } else if let Some(rest) = line.strip_prefix(b"Score") {
+        } else if let Some(rest) = line
+            .strip_prefix(b"Score")
+            .filter(|r| r.is_empty() || r[0] == b' ' || r[0] == b'\t')
+        {
             if let Some(o) = open.take() {
                 log.runs.push(close(o).map_err(|(l, why)| fail(l, why))?);
             }
@@ -408,7 +427,9 @@ pub fn parse(path: &Path, text: &[u8]) -> Result<Log, ImportError> {
             let text = std::str::from_utf8(line)
                 .map_err(|_| fail(at, "the `--fsm-config` line is not UTF-8".into()))?;
             log.machine = Some(config_line(text).map_err(|why| fail(at, why))?);
-        } else if line.starts_with(b"[") || line.starts_with(b"Obj ") || line.trim_ascii().is_empty()
+        } else if line.starts_with(b"[")
+            || line.starts_with(b"Obj ")
+            || line.trim_ascii().is_empty()
         {
             // Other ARGoS messages, the analyzer's objective-function lines, blank lines.
         } else {
@@ -599,9 +620,10 @@ pub fn steps(block: &Block, machine: &Machine) -> Result<Vec<Step>, (u32, String
             }
         };
         if fired.is_none() && !entering {
-            let q1 = state.transitions.iter().any(|t| {
-                pfsm_shared::firing_probability(&t.condition, observation) >= 1.0
-            });
+            let q1 = state
+                .transitions
+                .iter()
+                .any(|t| pfsm_shared::firing_probability(&t.condition, observation) >= 1.0);
             if q1 {
                 return Err((
                     line,

@@ -47,11 +47,17 @@ pub struct Provenance {
 }
 
 /// The bytes of one run dump: each robot's header, steps and end frames, then the run record.
-pub fn run_dump(machine: &Machine, run: u32, imported: &ImportedRun, period_ms: u16) -> Result<Vec<u8>> {
+pub fn run_dump(
+    machine: &Machine,
+    run: u32,
+    imported: &ImportedRun,
+    period_ms: u16,
+) -> Result<Vec<u8>> {
     let steps = imported.robots.first().map_or(0, Vec::len);
     let mut out = Vec::new();
     let mut frame = vec![0u8; 2 * MAX_FRAME];
-    let encode = |e: pfsm_shared::trace::EncodeError| anyhow::anyhow!("cannot encode run {run}: {e}");
+    let encode =
+        |e: pfsm_shared::trace::EncodeError| anyhow::anyhow!("cannot encode run {run}: {e}");
     for (robot, robot_steps) in imported.robots.iter().enumerate() {
         let robot = robot as u16;
         let mut writer = TraceWriter::new(robot).map_err(encode)?;
@@ -137,7 +143,12 @@ pub fn manifest(machine: &Machine, runs: &[ImportedRun], how: &Provenance) -> se
 /// Writes the runs as `run-NNNNNN.bin` dumps (numbered from 0 in the given order) and the
 /// manifest into `dir`, which must not hold dumps or a manifest already. Everything is encoded
 /// first, then written under temporary names and renamed.
-pub fn write(dir: &Path, machine: &Machine, runs: &[ImportedRun], how: &Provenance) -> Result<Vec<PathBuf>> {
+pub fn write(
+    dir: &Path,
+    machine: &Machine,
+    runs: &[ImportedRun],
+    how: &Provenance,
+) -> Result<Vec<PathBuf>> {
     if runs.is_empty() {
         bail!("nothing to import: no run");
     }
