@@ -278,6 +278,101 @@ fn trace_line(text: &[u8], line: u32) -> Result<(u32, Tick), String> {
     ))
 }
 
+/// A cursor over one line for [`quick_line`].
+struct Cursor<'a> {
+    text: &'a [u8],
+    at: usize,
+}
+
+impl Cursor<'_> {
+    fn literal(&mut self, s: &[u8]) -> Option<()> {
+        let end = self.at + s.len();
+        (self.text.get(self.at..end)? == s).then(|| self.at = end)
+    }
+
+    /// A decimal of 1 to 9 digits (so it fits u32 without a check).
+    fn digits(&mut self) -> Option<u32> {
+        let start = self.at;
+        let mut v: u32 = 0;
+        while let Some(&d) = self.text.get(self.at).filter(|d| d.is_ascii_digit()) {
+            if self.at - start == 9 {
+                return None;
+            }
+            v = v * 10 + u32::from(d - b'0');
+            self.at += 1;
+        }
+        (self.at > start).then_some(v)
+    }
+
+    fn byte(&mut self) -> Option<u8> {
+        self.digits().and_then(|v| u8::try_from(v).ok())
+    }
+}
+
+/// The usual shape of a trace line, single spaces and every field present, read without
+/// tokenising; `None` for anything else, which [`trace_line`] then reads (or refuses, with the
+/// reason). Accepts only lines [`trace_line`] reads the same way.
+fn quick_line(text: &[u8], line: u32) -> Option<(u32, Tick)> {
+    let mut c = Cursor { text, at: 0 };
+    c.literal(b"--t ")?;
+    let tick = c.digits()?;
+    c.literal(b" --s")?;
+    let state = c.byte()?;
+    c.literal(b" ")?;
+    let behaviour = c.byte()?;
+    c.literal(b" ")?;
+    let mut firing = None;
+    if c.literal(b"--c").is_some() {
+        let index = c.byte()?;
+        c.literal(b" ")?;
+        c.byte()?;
+        c.literal(b" 1 ")?;
+        let start = c.at;
+        let len = c.text[start..].iter().position(|&b| b == b' ')?;
+        c.at += len;
+        let probability: f64 = std::str::from_utf8(&c.text[start..c.at])
+            .ok()?
+            .parse()
+            .ok()?;
+        if !(0.0..=1.0).contains(&probability) {
+            return None;
+        }
+        c.literal(b" --a ")?;
+        let true_conditions = c.byte().filter(|&a| a > 0)?;
+        c.literal(b" ")?;
+        firing = Some(Firing {
+            index,
+            probability,
+            true_conditions,
+        });
+    }
+    c.literal(b"--n ")?;
+    let neighbours = c.byte()?;
+    c.literal(b" --f ")?;
+    let rest = &c.text[c.at..];
+    let end = rest.iter().position(|&b| b == b' ').unwrap_or(rest.len());
+    let ground = match &rest[..end] {
+        b"0" => Ground::Black,
+        b"0.5" => Ground::Gray,
+        b"1" => Ground::White,
+        _ => return None,
+    };
+    if !rest[end..].iter().all(|&b| b == b' ') {
+        return None;
+    }
+    Some((
+        tick,
+        Tick {
+            line,
+            state,
+            behaviour,
+            firing,
+            neighbours,
+            ground,
+        },
+    ))
+}
+
 /// The machine of a `--fsm-config [<id>] <machine>` line.
 fn config_line(text: &str) -> Result<(Machine, String), String> {
     let rest = text
@@ -357,12 +452,15 @@ pub fn parse(path: &Path, text: &[u8]) -> Result<Log, ImportError> {
                     "trace line outside a run: no `Score` line before it".into(),
                 ));
             };
-            let (tick, parsed) = trace_line(line, at).map_err(|why| {
-                fail(
-                    at,
-                    format!("malformed trace line ({why}); a trace line is {LINE_SHAPE}"),
-                )
-            })?;
+            let fast = quick_line(line, at);
+            let (tick, parsed) = fast
+                .map_or_else(|| trace_line(line, at), Ok)
+                .map_err(|why| {
+                    fail(
+                        at,
+                        format!("malformed trace line ({why}); a trace line is {LINE_SHAPE}"),
+                    )
+                })?;
             match (o.last, tick) {
                 (_, 0) => o.run.robots.push(Block::default()),
                 (Some(last), t) if Some(t) == last.checked_add(1) => {}
@@ -675,5 +773,40 @@ impl Activity {
                 before = s;
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The quick reader accepts a line only where the general one reads it the same way.
+    #[test]
+    fn the_quick_reader_agrees_with_the_general_one() {
+        let lines = [
+            "--t 0 --s0 0 --n 0 --f 0.5 ",
+            "--t 17 --s1 2 --c0 0 1 0.54 --a 1 --n 3 --f 0 ",
+            "--t 4294967295 --s0 0 --n 0 --f 1",
+            "--t 5 --s1 2 --c3 3 1 1e-3 --a 2 --n 255 --f 1   ",
+            "--t 5 --s1 2 --c3 3 1 0.2 --n 2 --f 1 ",
+            "--t 5  --s1 2 --n 2 --f 1 ",
+            "--t 5 --s1 2 --n 256 --f 1 ",
+            "--t 5 --s1 2 --c0 0 1 1.5 --a 1 --n 0 --f 1 ",
+            "--t 5 --s1 2 --c0 0 0 0.5 --a 1 --n 0 --f 1 ",
+            "--t 5 --s1 2 --c0 0 1 0.5 --a 0 --n 0 --f 1 ",
+            "--t 5 --s1 2 --n 0 --f 0.50 ",
+            "--t 5 --s1 2 --n 0 --f 0.3 ",
+            "--t 5 --s1 2 --n 0 --f 1 x",
+            "--t 99999999999 --s1 2 --n 0 --f 1 ",
+        ];
+        for text in lines {
+            let general = trace_line(text.as_bytes(), 7);
+            if let Some(quick) = quick_line(text.as_bytes(), 7) {
+                assert_eq!(Ok(quick), general, "{text}");
+            }
+        }
+        assert!(quick_line(lines[0].as_bytes(), 1).is_some());
+        assert!(quick_line(lines[1].as_bytes(), 1).is_some());
+        assert!(quick_line(lines[3].as_bytes(), 1).is_some());
     }
 }
