@@ -62,6 +62,22 @@ fn import(out: &Path, fsm: Option<&str>, files: &[String]) -> (i32, String, Stri
     pfsm(&args)
 }
 
+/// The smallest |estimate − truth| among the analyzer's rows, or among the project's
+/// estimators (the naive estimate excluded).
+fn closest(report: &serde_json::Value, analyzer: bool, truth: f64) -> f64 {
+    report["estimates"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|e| {
+            let name = e["estimator"].as_str().unwrap();
+            name != "naive" && name.starts_with("analyzer-") == analyzer
+        })
+        .filter_map(|e| e["score"].as_f64())
+        .map(|v| (v - truth).abs())
+        .fold(f64::INFINITY, f64::min)
+}
+
 #[test]
 fn the_canonical_runs_import_and_every_command_reads_them() {
     let dir = scratch("canonical");
@@ -108,18 +124,9 @@ fn the_canonical_runs_import_and_every_command_reads_them() {
     assert_eq!(printed("analyzer-ois"), "41.329");
     assert_eq!(printed("analyzer-pwis"), "25.380");
     assert_eq!(printed("analyzer-pois"), "39.812");
-    // ARGoS measures 25.57 for this machine: the project's PWIS is closer than any analyzer row.
-    let truth = 25.57;
-    let analyzer_best = [
-        "analyzer-wis",
-        "analyzer-ois",
-        "analyzer-pwis",
-        "analyzer-pois",
-    ]
-    .map(|n| (score(n) - truth).abs())
-    .into_iter()
-    .fold(f64::INFINITY, f64::min);
-    assert!((score("pwis") - truth).abs() < analyzer_best);
+    // ARGoS measures 25.57 for this machine and 12.47 without state 1 (30 runs each): in both
+    // cases the project's best estimator is closer than the analyzer's best.
+    assert!(closest(&report, false, 25.57) < closest(&report, true, 25.57));
 
     let (code, stdout, _) = pfsm(&["estimate", &o, "--remove-state", "1"]);
     assert!(code == 0 || code == 1);
@@ -127,6 +134,9 @@ fn the_canonical_runs_import_and_every_command_reads_them() {
     assert!(stdout.contains("analyzer-ois       9247.6565"), "{stdout}");
     assert!(stdout.contains("analyzer-pwis        21.0248"), "{stdout}");
     assert!(stdout.contains("analyzer-pois      7484.4733"), "{stdout}");
+    let (_, stdout, _) = pfsm(&["estimate", &o, "--remove-state", "1", "--json"]);
+    let report: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert!(closest(&report, false, 12.47) < closest(&report, true, 12.47));
 
     for args in [
         vec!["prune", o.as_str()],
