@@ -121,7 +121,8 @@ pub struct History {
 }
 
 impl History {
-    /// From parsed AutoMoDe text: every printed field as printed.
+    /// From parsed AutoMoDe text (logs that passed [`Log::check`]): every printed field as
+    /// printed.
     pub fn from_logs(logs: &[Log], states: usize) -> History {
         let mut experiments = Vec::new();
         for run in logs.iter().flat_map(|l| &l.runs) {
@@ -132,12 +133,14 @@ impl History {
                 let mut seen = vec![false; states];
                 for tick in &block.ticks {
                     let s = tick.state as usize;
-                    if s < states {
-                        e.time_in[s] += 1;
-                        if !seen[s] {
-                            seen[s] = true;
-                            visits[s] += 1;
-                        }
+                    if s >= states {
+                        // Not in the machine: `Log::check` refuses such a log.
+                        continue;
+                    }
+                    e.time_in[s] += 1;
+                    if !seen[s] {
+                        seen[s] = true;
+                        visits[s] += 1;
                     }
                     if let Some(c) = tick.firing {
                         e.fire(
