@@ -98,6 +98,7 @@ pub fn run(args: EstimateArgs) -> Result<i32> {
         }
         None => None,
     };
+    let analyzer = crate::cli::analyzer::estimate(&data, &target);
     if args.data.json {
         let mut report = data_json(&data);
         report["rewards"] = rewards_json(&evidence.rewards);
@@ -128,6 +129,7 @@ pub fn run(args: EstimateArgs) -> Result<i32> {
         }
         report["states"] = states_json(&e);
         report["skipped_states"] = json!(e.skipped_states);
+        crate::cli::analyzer::add_json(&mut report, &analyzer);
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
         let mut out = String::new();
@@ -149,6 +151,7 @@ pub fn run(args: EstimateArgs) -> Result<i32> {
             );
         }
         write_estimation(&mut out, &e, bounds.as_ref());
+        crate::cli::analyzer::write(&mut out, &analyzer);
         print!("{out}");
     }
     Ok(if e.support.is_ok() { 0 } else { 1 })

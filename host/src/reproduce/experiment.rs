@@ -12,8 +12,9 @@ use crate::estimate::{
 use crate::stats::mann_whitney;
 
 /// The estimators compared: the paper's three (PWIS both as the paper writes eq. 6 and
-/// normalised over every episode), WIS/PWIS also with the original analyzer's likelihood, and
-/// the estimators beyond the paper: the model, and the doubly robust DR and WDR.
+/// normalised over every episode), the original analyzer's WIS and PWIS (the script ported,
+/// [`crate::analyzer`]), OIS, and the estimators beyond the paper: the model, and the doubly
+/// robust DR and WDR.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
 pub enum Estimator {
     Naive,
@@ -103,6 +104,7 @@ pub struct Estimated {
 /// behaviour runs; 0 for none).
 pub fn estimates(
     evidence: &Evidence,
+    history: &crate::analyzer::History,
     modified: &Modified,
     resamples: usize,
     seed: u64,
@@ -123,7 +125,12 @@ pub fn estimates(
         }
     };
     let exact = evaluate(evidence, &target, Likelihood::Exact);
-    let analyzer = evaluate(evidence, &target, Likelihood::Analyzer);
+    let analyzer = crate::analyzer::estimate_history(
+        history,
+        &evidence.behaviour,
+        &target.machine,
+        target.removed,
+    );
     let bounds = (resamples > 0)
         .then(|| {
             let settings = IntervalSettings {
@@ -138,21 +145,29 @@ pub fn estimates(
         .iter()
         .map(|&estimator| {
             let (method, likelihood) = estimator.method();
-            let run = if likelihood == Likelihood::Exact {
-                &exact
-            } else {
-                &analyzer
-            };
-            let e = run.get(method);
-            let interval = if likelihood == Likelihood::Exact {
-                bounds
-                    .as_ref()
-                    .and_then(|b| b.iter().find(|i| i.method == method))
-                    .and_then(|i| i.interval.as_ref().ok())
-                    .map(|b| (b.percentile.lower, b.percentile.upper))
-            } else {
-                None
-            };
+            if likelihood == Likelihood::Analyzer {
+                let score = match &analyzer {
+                    Ok((_, e)) if method == Method::Wis => Ok(e.wis),
+                    Ok((_, e)) => Ok(e.pwis),
+                    Err(why) => Err(why.to_string()),
+                };
+                return Estimated {
+                    estimator,
+                    score: score.and_then(|v| {
+                        v.is_finite()
+                            .then_some(v)
+                            .ok_or_else(|| format!("the analyzer gives {v}"))
+                    }),
+                    effective_sample_size: None,
+                    interval: None,
+                };
+            }
+            let e = exact.get(method);
+            let interval = bounds
+                .as_ref()
+                .and_then(|b| b.iter().find(|i| i.method == method))
+                .and_then(|i| i.interval.as_ref().ok())
+                .map(|b| (b.percentile.lower, b.percentile.upper));
             Estimated {
                 estimator,
                 score: e.score.map_err(|why| why.to_string()),
