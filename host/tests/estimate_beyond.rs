@@ -105,6 +105,7 @@ fn dataset(machine: &Machine, episodes: &[Vec<Step>]) -> Dataset {
             .collect(),
         excluded: Vec::new(),
         dumps: Vec::new(),
+        destination_firings: false,
     }
 }
 

@@ -92,12 +92,9 @@ pub fn run(args: EstimateArgs) -> Result<i32> {
     let evidence = Evidence::new(&data);
     let e = evaluate(&evidence, &target, args.likelihood);
     // With one run there is nothing to resample: the intervals say so.
-    let bounds = match args.interval.settings() {
-        Some(settings) => {
-            Some(intervals(&evidence, &target, &e, &settings).map_err(|why| why.to_string()))
-        }
-        None => None,
-    };
+    let bounds = args.interval.settings().map(|settings| {
+        intervals(&evidence, &target, &e, &settings).map_err(|why| why.to_string())
+    });
     let analyzer = crate::cli::analyzer::estimate(&data, &target);
     if args.data.json {
         let mut report = data_json(&data);
