@@ -2,10 +2,12 @@
 
 pub mod campaign;
 pub mod cli;
+pub mod csv_text;
 pub mod design;
 pub mod dump;
 pub mod episode;
 pub mod estimate;
+pub mod mcap_export;
 pub mod ope;
 pub mod report;
 pub mod reproduce;

@@ -1,9 +1,9 @@
-//! Box-plot figures: statistics against hand-computed values, SVG structure, PNG decoding,
-//! determinism, and logarithmic axes with zeros.
+//! Box-plot figures: statistics against hand-computed values, SVG structure (parsed as XML),
+//! PNG decoding, determinism, and logarithmic axes with zeros.
 
 use std::io::Cursor;
 
-use pfsm_host::report::figure::{box_stats, BoxPlot, Group, Panel, BOX_FILL, PNG_SCALE};
+use pfsm_host::report::figure::{box_stats, BoxPlot, Group, Panel, PALETTE, PNG_SCALE};
 
 /// A deterministic sample spanning several decades: 10^u with u from a fixed LCG.
 fn spread(seed: u64, n: usize, centre: f64) -> Vec<f64> {
@@ -82,12 +82,48 @@ fn decode(png_bytes: &[u8]) -> (u32, u32, Vec<u8>) {
 
 /// The figure's size in units, from the SVG root element.
 fn svg_size(svg: &str) -> (u32, u32) {
-    let attribute = |name: &str| -> u32 {
-        let start = svg.find(&format!(" {name}=\"")).expect(name) + name.len() + 3;
-        let end = start + svg[start..].find('"').unwrap();
-        svg[start..end].parse().expect("integer size")
-    };
+    let doc = roxmltree::Document::parse(svg).expect("well-formed SVG");
+    let root = doc.root_element();
+    let attribute =
+        |name: &str| -> u32 { root.attribute(name).expect(name).parse().expect("size") };
     (attribute("width"), attribute("height"))
+}
+
+/// Every `<text>` element's content, trimmed, in document order.
+fn svg_texts(svg: &str) -> Vec<String> {
+    let doc = roxmltree::Document::parse(svg).expect("well-formed SVG");
+    doc.descendants()
+        .filter(|n| n.has_tag_name("text"))
+        .map(|n| n.text().unwrap_or("").trim().to_owned())
+        .collect()
+}
+
+/// Whether some `<text>` element reads exactly `text`.
+fn has_text(svg: &str, text: &str) -> bool {
+    svg_texts(svg).iter().any(|t| t == text)
+}
+
+/// How many `<text>` elements read exactly `text`.
+fn text_count(svg: &str, text: &str) -> usize {
+    svg_texts(svg).iter().filter(|t| *t == text).count()
+}
+
+/// `#rrggbb` of a palette colour, as plotters writes fills.
+fn hex([r, g, b]: [u8; 3]) -> String {
+    format!("#{r:02X}{g:02X}{b:02X}")
+}
+
+/// Filled rectangles in palette colours: the boxes and the legend's swatches.
+fn coloured_rects(svg: &str) -> usize {
+    let doc = roxmltree::Document::parse(svg).expect("well-formed SVG");
+    let palette: Vec<String> = PALETTE.iter().map(|c| hex(*c)).collect();
+    doc.descendants()
+        .filter(|n| n.has_tag_name("rect"))
+        .filter(|n| {
+            n.attribute("fill")
+                .is_some_and(|f| palette.iter().any(|p| p.eq_ignore_ascii_case(f)))
+        })
+        .count()
 }
 
 fn group(label: &str, values: Vec<f64>) -> Group {
@@ -157,15 +193,23 @@ fn non_finite_values_are_excluded_and_counted() {
 
 #[test]
 fn svg_has_one_box_per_estimator_and_every_label() {
-    let svg = paper_like().to_svg();
-    assert!(svg.starts_with("<svg xmlns=\"http://www.w3.org/2000/svg\""));
+    let svg = paper_like().to_svg().unwrap();
+    let doc = roxmltree::Document::parse(&svg).expect("well-formed SVG");
+    assert!(doc
+        .root_element()
+        .has_tag_name(("http://www.w3.org/2000/svg", "svg")));
     assert!(svg.ends_with("</svg>\n"));
-    assert_eq!(svg.matches("<rect class=\"box\"").count(), 12);
-    for line in svg.lines().skip(1) {
-        let closed =
-            line.ends_with("/>") || (line.starts_with("<text") && line.ends_with("</text>"));
-        assert!(closed || line == "</svg>", "unclosed element: {line}");
+    // Twelve boxes and six legend swatches (one per estimator).
+    assert_eq!(coloured_rects(&svg), 12 + 6);
+    for name in ["Naive", "WIS-analyzer", "PWIS-analyzer"] {
+        assert!(has_text(&svg, name), "legend entry {name}");
     }
+    let family = doc
+        .descendants()
+        .find(|n| n.has_tag_name("text"))
+        .and_then(|n| n.attribute("font-family"))
+        .unwrap();
+    assert!(family.starts_with("Liberation Sans"), "{family}");
     let texts = [
         "Normalized squared error of the estimators",
         "normalized squared error",
@@ -178,11 +222,11 @@ fn svg_has_one_box_per_estimator_and_every_label() {
         "OIS",
         "rank 1.50",
         "1e-3",
-        "&lt;=1e-8",
-        "log scale: 2 value(s) &lt;= 0 drawn at the floor 1e-8",
+        "<=1e-8",
+        "log scale: 2 value(s) <= 0 drawn at the floor 1e-8",
     ];
     for text in texts {
-        assert!(svg.contains(&format!(">{text}</text>")), "missing {text}");
+        assert!(has_text(&svg, text), "missing {text}");
     }
 }
 
@@ -194,33 +238,45 @@ fn labels_wrap_to_the_widest_word() {
         group("WIS-analyzer", vec![1.0]),
         group("left out now", vec![1.0]),
     ];
-    let svg = one_panel(false, groups).to_svg();
-    assert!(svg.contains(">WIS-</text>") && svg.contains(">analyzer</text>"));
-    assert!(svg.contains(">left out</text>") && svg.contains(">now</text>"));
+    let svg = one_panel(false, groups).to_svg().unwrap();
+    assert!(has_text(&svg, "WIS-") && has_text(&svg, "analyzer"));
+    assert!(has_text(&svg, "left out") && has_text(&svg, "now"));
 }
 
 #[test]
 fn svg_escapes_markup_in_labels() {
-    let svg = one_panel(false, vec![group("a<b&\"c\"", vec![1.0])]).to_svg();
-    assert!(svg.contains(">a&lt;b&amp;&quot;c&quot;</text>"));
+    let svg = one_panel(false, vec![group("a<b&\"c\"", vec![1.0])])
+        .to_svg()
+        .unwrap();
+    // Parsed back (the parser unescapes), the label is intact: under its box and in the legend.
+    assert_eq!(text_count(&svg, "a<b&\"c\""), 2);
+    assert!(!svg.contains("a<b"));
 }
 
 #[test]
 fn png_decodes_to_the_layout_size_with_boxes_on_a_background() {
     let plot = paper_like();
-    let (width, height) = svg_size(&plot.to_svg());
+    let (width, height) = svg_size(&plot.to_svg().unwrap());
     let (w, h, pixels) = decode(&plot.to_png().unwrap());
     assert_eq!((w, h), (width * PNG_SCALE, height * PNG_SCALE));
     let count = |colour: [u8; 3]| pixels.chunks(3).filter(|p| *p == colour).count();
     let total = (w * h) as usize;
     assert!(count([255, 255, 255]) > total / 2, "mostly background");
-    assert!(count(BOX_FILL) > total / 50, "boxes are filled");
+    let filled: usize = PALETTE.iter().map(|c| count(*c)).sum();
+    assert!(filled > total / 50, "boxes are filled");
+    assert!(
+        PALETTE[..6].iter().all(|c| count(*c) > 0),
+        "six estimators, six colours"
+    );
     assert!(count([34, 34, 34]) > 0, "ink for lines and text");
 }
 
 #[test]
 fn renders_are_byte_identical() {
-    assert_eq!(paper_like().to_svg(), paper_like().to_svg());
+    assert_eq!(
+        paper_like().to_svg().unwrap(),
+        paper_like().to_svg().unwrap()
+    );
     assert_eq!(
         paper_like().to_png().unwrap(),
         paper_like().to_png().unwrap()
@@ -233,40 +289,41 @@ fn log_axis_places_zeros_and_negatives_at_the_floor() {
         true,
         vec![group("a", vec![0.0, 0.0, -1.0, 1e-4, 1e-2, 3.0])],
     );
-    let svg = plot.to_svg();
-    for tick in ["&lt;=1e-5", "1e-4", "1e0", "1e1"] {
-        assert!(
-            svg.contains(&format!(">{tick}</text>")),
-            "missing tick {tick}"
-        );
+    let svg = plot.to_svg().unwrap();
+    for tick in ["<=1e-5", "1e-4", "1e0", "1e1"] {
+        assert!(has_text(&svg, tick), "missing tick {tick}");
     }
-    assert!(!svg.contains(">1e2</text>"));
-    assert!(svg.contains(">log scale: 3 value(s) &lt;= 0 drawn at the floor 1e-5</text>"));
+    assert!(!has_text(&svg, "1e2"));
+    assert!(has_text(
+        &svg,
+        "log scale: 3 value(s) <= 0 drawn at the floor 1e-5"
+    ));
     decode(&plot.to_png().unwrap());
 }
 
 #[test]
 fn log_axis_of_only_zeros_still_renders() {
     let plot = one_panel(true, vec![group("zero", vec![0.0; 5])]);
-    assert!(plot.to_svg().contains("drawn at the floor 1e-1"));
+    assert!(plot.to_svg().unwrap().contains("drawn at the floor 1e-1"));
     decode(&plot.to_png().unwrap());
 }
 
 #[test]
 fn positive_values_need_no_footnote() {
-    let svg = one_panel(true, vec![group("a", vec![0.02, 0.5, 7.0])]).to_svg();
-    assert!(svg.contains(">1e-2</text>") && svg.contains(">1e1</text>"));
+    let svg = one_panel(true, vec![group("a", vec![0.02, 0.5, 7.0])])
+        .to_svg()
+        .unwrap();
+    assert!(has_text(&svg, "1e-2") && has_text(&svg, "1e1"));
     assert!(!svg.contains("&lt;=") && !svg.contains("log scale"));
 }
 
 #[test]
 fn linear_axis_has_round_ticks() {
-    let svg = one_panel(false, vec![group("a", vec![0.0, 3.0, 9.5])]).to_svg();
+    let svg = one_panel(false, vec![group("a", vec![0.0, 3.0, 9.5])])
+        .to_svg()
+        .unwrap();
     for tick in ["0", "2", "4", "6", "8", "10"] {
-        assert!(
-            svg.contains(&format!(">{tick}</text>")),
-            "missing tick {tick}"
-        );
+        assert!(has_text(&svg, tick), "missing tick {tick}");
     }
 }
 
@@ -291,10 +348,11 @@ fn empty_and_non_finite_groups_are_drawn_and_counted() {
             },
         ],
     };
-    let svg = plot.to_svg();
-    assert_eq!(svg.matches(">no data</text>").count(), 3);
-    assert_eq!(svg.matches("<rect class=\"box\"").count(), 1);
-    assert!(svg.contains(">2 non-finite</text>") && svg.contains(">1 non-finite</text>"));
+    let svg = plot.to_svg().unwrap();
+    assert_eq!(text_count(&svg, "no data"), 3);
+    // One box, and three legend swatches (empty, nan, all nan).
+    assert_eq!(coloured_rects(&svg), 1 + 3);
+    assert!(has_text(&svg, "2 non-finite") && has_text(&svg, "1 non-finite"));
     decode(&plot.to_png().unwrap());
 }
 

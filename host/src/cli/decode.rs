@@ -1,14 +1,16 @@
-//! `pfsm decode DUMP`: a dump's records as JSON lines or CSV, its damage on stderr.
+//! `pfsm decode DUMP`: a dump's records as JSON lines, CSV or an MCAP file, its damage on stderr.
 
+use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::PathBuf;
 
-use anyhow::Result;
+use anyhow::{bail, Context, Result};
 use clap::{Args as ClapArgs, ValueEnum};
-use pfsm_shared::trace::{Decoder, Device, FaultKind, Record};
+use pfsm_shared::trace::{Decoder, Record};
 use serde_json::json;
 
 use crate::dump;
+use crate::mcap_export::{device_name, fault_name, write_mcap};
 
 #[derive(Debug, ClapArgs)]
 pub struct Args {
@@ -17,6 +19,9 @@ pub struct Args {
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Jsonl)]
     pub format: Format,
+    /// Write to FILE instead of standard output (required for `--format mcap`).
+    #[arg(short, long, value_name = "FILE")]
+    pub output: Option<PathBuf>,
     /// Exit with status 1 if the dump is damaged.
     #[arg(long)]
     pub strict: bool,
@@ -28,26 +33,51 @@ pub enum Format {
     Jsonl,
     /// One CSV row per record: kind,robot,index,state,entering,ground,neighbours,fired,detail.
     Csv,
+    /// An MCAP file for Foxglove: a channel per robot, a message per step (needs `-o FILE`).
+    Mcap,
 }
+
+/// Columns of `--format csv`.
+const CSV_COLUMNS: [&str; 9] = [
+    "kind",
+    "robot",
+    "index",
+    "state",
+    "entering",
+    "ground",
+    "neighbours",
+    "fired",
+    "detail",
+];
 
 pub fn run(args: Args) -> Result<i32> {
     let bytes = dump::read(&args.dump)?;
-    let stdout = std::io::stdout();
-    let mut out = BufWriter::new(stdout.lock());
-    if args.format == Format::Csv {
-        writeln!(
-            out,
-            "kind,robot,index,state,entering,ground,neighbours,fired,detail"
-        )?;
-    }
     let mut decoder = Decoder::new(&bytes);
-    for record in &mut decoder {
-        match args.format {
-            Format::Jsonl => writeln!(out, "{}", record_json(&record))?,
-            Format::Csv => writeln!(out, "{}", record_csv(&record))?,
+    match (args.format, &args.output) {
+        (Format::Mcap, None) => bail!(
+            "--format mcap writes a binary file: name it with -o FILE (e.g. -o {}.mcap)",
+            args.dump.with_extension("").display()
+        ),
+        (Format::Mcap, Some(path)) => {
+            let file =
+                File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
+            let mut out = BufWriter::new(file);
+            write_mcap(&mut decoder, &mut out)
+                .with_context(|| format!("cannot write {}", path.display()))?;
+            out.flush()
+                .with_context(|| format!("cannot write {}", path.display()))?;
+        }
+        (format, Some(path)) => {
+            let file =
+                File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
+            write_text(format, &mut decoder, BufWriter::new(file))
+                .with_context(|| format!("cannot write {}", path.display()))?;
+        }
+        (format, None) => {
+            let stdout = std::io::stdout();
+            write_text(format, &mut decoder, BufWriter::new(stdout.lock()))?;
         }
     }
-    out.flush()?;
     let report = decoder.report();
     eprintln!(
         "{}: {} bytes, {} frames{}",
@@ -66,25 +96,26 @@ pub fn run(args: Args) -> Result<i32> {
     })
 }
 
-fn device_name(d: Device) -> String {
-    match d {
-        Device::GroundSensor => "ground".into(),
-        Device::RangeAndBearing => "range-and-bearing".into(),
-        Device::Proximity => "proximity".into(),
-        Device::Wheels => "wheels".into(),
-        Device::Unknown(c) => format!("unknown-{c}"),
+/// The records as JSON lines or CSV rows.
+fn write_text(
+    format: Format,
+    records: impl Iterator<Item = Record>,
+    mut out: impl Write,
+) -> Result<()> {
+    if format == Format::Csv {
+        let mut csv = csv::Writer::from_writer(out);
+        csv.write_record(CSV_COLUMNS)?;
+        for record in records {
+            csv.write_record(record_csv(&record))?;
+        }
+        csv.flush()?;
+        return Ok(());
     }
-}
-
-fn fault_name(k: FaultKind) -> String {
-    match k {
-        FaultKind::Nack => "nack".into(),
-        FaultKind::Bus => "bus".into(),
-        FaultKind::BadData => "bad-data".into(),
-        FaultKind::Absent => "absent".into(),
-        FaultKind::Recovered => "recovered".into(),
-        FaultKind::Unknown(c) => format!("unknown-{c}"),
+    for record in records {
+        writeln!(out, "{}", record_json(&record))?;
     }
+    out.flush()?;
+    Ok(())
 }
 
 /// The JSON form of a record (`kind` says which).
@@ -113,36 +144,82 @@ pub fn record_json(record: &Record) -> serde_json::Value {
     }
 }
 
-fn record_csv(record: &Record) -> String {
+/// The CSV row of a record (see [`CSV_COLUMNS`]); the csv writer quotes fields as needed.
+fn record_csv(record: &Record) -> [String; 9] {
+    let text = |s: &str| s.to_owned();
+    let blank = String::new;
     match record {
-        Record::Header(h) => format!(
-            "header,{},,,,,,,\"run={} seed={} period_ms={} version={} machine={}\"",
-            h.robot, h.run, h.seed, h.control_period_ms, h.version, h.machine
-        ),
-        Record::Step { robot, index, step } => format!(
-            "step,{robot},{index},{},{},{},{},{},",
-            step.state,
-            step.entering as u8,
-            step.observation.ground.name(),
-            step.observation.neighbours,
-            step.fired.map(|f| f.to_string()).unwrap_or_default()
-        ),
-        Record::Fault { robot, fault } => format!(
-            "fault,{robot},{},,,,,,{} {}",
-            fault.step,
-            device_name(fault.device),
-            fault_name(fault.kind)
-        ),
-        Record::Overflow { robot, overflow } => {
+        Record::Header(h) => [
+            text("header"),
+            h.robot.to_string(),
+            blank(),
+            blank(),
+            blank(),
+            blank(),
+            blank(),
+            blank(),
             format!(
-                "overflow,{robot},{},,,,,,dropped={}",
-                overflow.step, overflow.dropped
-            )
-        }
-        Record::End { robot, end } => format!("end,{robot},{},,,,,,", end.steps),
-        Record::Run(r) => format!(
-            "run,,,,,,,,\"run={} score={} robots={} steps={}\"",
-            r.run, r.score, r.robots, r.steps
-        ),
+                "run={} seed={} period_ms={} version={} machine={}",
+                h.run, h.seed, h.control_period_ms, h.version, h.machine
+            ),
+        ],
+        Record::Step { robot, index, step } => [
+            text("step"),
+            robot.to_string(),
+            index.to_string(),
+            step.state.to_string(),
+            (step.entering as u8).to_string(),
+            text(step.observation.ground.name()),
+            step.observation.neighbours.to_string(),
+            step.fired.map(|f| f.to_string()).unwrap_or_default(),
+            blank(),
+        ],
+        Record::Fault { robot, fault } => [
+            text("fault"),
+            robot.to_string(),
+            fault.step.to_string(),
+            blank(),
+            blank(),
+            blank(),
+            blank(),
+            blank(),
+            format!("{} {}", device_name(fault.device), fault_name(fault.kind)),
+        ],
+        Record::Overflow { robot, overflow } => [
+            text("overflow"),
+            robot.to_string(),
+            overflow.step.to_string(),
+            blank(),
+            blank(),
+            blank(),
+            blank(),
+            blank(),
+            format!("dropped={}", overflow.dropped),
+        ],
+        Record::End { robot, end } => [
+            text("end"),
+            robot.to_string(),
+            end.steps.to_string(),
+            blank(),
+            blank(),
+            blank(),
+            blank(),
+            blank(),
+            blank(),
+        ],
+        Record::Run(r) => [
+            text("run"),
+            blank(),
+            blank(),
+            blank(),
+            blank(),
+            blank(),
+            blank(),
+            blank(),
+            format!(
+                "run={} score={} robots={} steps={}",
+                r.run, r.score, r.robots, r.steps
+            ),
+        ],
     }
 }

@@ -1,11 +1,11 @@
 //! Box-plot figures of estimator errors, like Figure 2 of Pagnozzi & Birattari (2021): panels side
 //! by side (one per experiment), in each one box per estimator.
 //!
-//! The figure is laid out once, in abstract units, as a list of marks; the SVG writer and the PNG
-//! rasteriser both draw that list, so the two outputs agree. Neither needs fonts from the system:
-//! SVG text names the generic `monospace` family and the PNG uses the bundled public-domain 8×8
-//! font, whose cell (8 units wide) the layout assumes. Everything is computed without hashing,
-//! time or randomness, so the same figure gives the same bytes.
+//! The figure is laid out once, in units of one SVG pixel, as a list of marks that plotters paints
+//! onto its SVG or bitmap backend, so the two outputs agree. Text is measured and rasterised with
+//! the embedded Liberation Sans (see [`super::font`]), never a system font; each estimator has a
+//! colour, named in a legend under the panels. Everything is computed without hashing, time or
+//! randomness, so the same figure gives the same bytes.
 //!
 //! Box statistics (see [`box_stats`]) are computed on the raw values, before any mapping onto the
 //! axis, as R's `boxplot(log = "y")` does. On a logarithmic axis, values at or below zero cannot
@@ -14,10 +14,9 @@
 //! says how many values were moved.
 //! Non-finite values are left out of their box and counted under it.
 
-use std::fmt;
-
+pub use super::canvas::PNG_SCALE;
+use super::canvas::{self, FigureError, Rgb};
 use super::layout::layout;
-use super::raster::{Raster, RasterError, Rgb};
 use crate::stats::quantile;
 
 /// A figure of box plots: panels side by side sharing one y axis.
@@ -67,46 +66,6 @@ pub struct BoxStats {
     pub outliers: Vec<f64>,
 }
 
-/// Why a figure cannot be rendered as PNG.
-#[derive(Debug)]
-pub enum FigureError {
-    /// The figure needs more pixels than a raster allows.
-    TooLarge { width: u64, height: u64 },
-    /// The PNG encoder failed.
-    Png(png::EncodingError),
-}
-
-impl fmt::Display for FigureError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Self::TooLarge { width, height } => write!(
-                f,
-                "figure of {width}x{height} pixels exceeds the {}-pixel limit per side",
-                Raster::MAX_SIDE
-            ),
-            Self::Png(e) => write!(f, "cannot encode the figure as PNG: {e}"),
-        }
-    }
-}
-
-impl std::error::Error for FigureError {
-    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
-        match self {
-            Self::Png(e) => Some(e),
-            Self::TooLarge { .. } => None,
-        }
-    }
-}
-
-impl From<RasterError> for FigureError {
-    fn from(e: RasterError) -> Self {
-        match e {
-            RasterError::TooLarge { width, height } => Self::TooLarge { width, height },
-            RasterError::Png(e) => Self::Png(e),
-        }
-    }
-}
-
 /// The box of the finite values in `values`; `None` when there are none.
 pub fn box_stats(values: &[f64]) -> Option<BoxStats> {
     let mut sorted: Vec<f64> = values.iter().copied().filter(|v| v.is_finite()).collect();
@@ -141,18 +100,25 @@ pub fn box_stats(values: &[f64]) -> Option<BoxStats> {
 
 impl BoxPlot {
     /// The figure as a standalone SVG document.
-    pub fn to_svg(&self) -> String {
-        layout(self).to_svg()
+    pub fn to_svg(&self) -> Result<String, FigureError> {
+        canvas::to_svg(&layout(self))
     }
 
-    /// The figure as a PNG image, drawn at [`PNG_SCALE`] pixels per layout unit.
+    /// The figure as a PNG image, drawn at [`PNG_SCALE`] pixels per SVG pixel.
     pub fn to_png(&self) -> Result<Vec<u8>, FigureError> {
-        Ok(layout(self).to_png(PNG_SCALE)?)
+        canvas::to_png(&layout(self), PNG_SCALE)
     }
 }
 
-/// Pixels per layout unit in the PNG: the 8×8 font then draws at 16 px, readable on screens.
-pub const PNG_SCALE: u32 = 2;
-
-/// The box fill (a light blue).
-pub const BOX_FILL: Rgb = [158, 202, 225];
+/// Box colours, one per estimator in order of first appearance: the Okabe–Ito palette, told apart
+/// by readers with colour-vision deficiencies too.
+pub const PALETTE: [Rgb; 8] = [
+    [86, 180, 233],
+    [230, 159, 0],
+    [0, 158, 115],
+    [240, 228, 66],
+    [0, 114, 178],
+    [213, 94, 0],
+    [204, 121, 167],
+    [153, 153, 153],
+];

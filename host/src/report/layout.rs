@@ -1,19 +1,24 @@
-//! Where everything goes: the y axis (logarithmic or linear), the panels, the boxes and their
-//! captions, in abstract units whose text cell is 8 units wide, as the bundled font's is.
+//! Where everything goes: the y axis (logarithmic or linear), the panels, the boxes, their
+//! captions and the legend, in units of one SVG pixel, text measured with the embedded font.
 
-use super::figure::{box_stats, BoxPlot, BoxStats, Group, BOX_FILL};
-use super::raster::{Anchor, Rgb, TextStyle};
-use super::scene::{DotMark, Mark, RectMark, Scene, TextMark};
+use super::canvas::Rgb;
+use super::figure::{box_stats, BoxPlot, BoxStats, Group, PALETTE};
+use super::font;
+use super::scene::{Anchor, DotMark, Mark, RectMark, Scene, TextMark, TextStyle, TEXT_SIZE};
 
 const BACKGROUND: Rgb = [255, 255, 255];
 const INK: Rgb = [34, 34, 34];
 const GRID: Rgb = [221, 221, 221];
 const MUTED: Rgb = [120, 120, 120];
 
-/// Width in units of one character of the 8×8 font at size 1.
-const GLYPH: f64 = 8.0;
-/// Vertical distance between lines of size-1 text.
-const LINE: f64 = 12.0;
+/// Size of the figure's title.
+const TITLE_SIZE: f64 = 18.0;
+/// Vertical distance between lines of ordinary text.
+const LINE: f64 = 16.0;
+/// Room left and right of the widest caption line in a box's slot.
+const SLOT_PAD: f64 = 12.0;
+/// Side of a legend swatch, and the gaps around it.
+const SWATCH: f64 = 12.0;
 const MARGIN: f64 = 12.0;
 const TICK: f64 = 5.0;
 const MIN_PLOT_HEIGHT: f64 = 300.0;
@@ -160,15 +165,15 @@ fn label_words(label: &str) -> Vec<String> {
     words
 }
 
-/// Words joined greedily into lines of at most `room` characters (a longer word gets its own
-/// line); a hyphen joins without a space.
-fn wrap(words: Vec<String>, room: usize) -> Vec<String> {
+/// Words joined greedily into lines at most `room` units wide (a longer word gets its own line);
+/// a hyphen joins without a space.
+fn wrap(words: Vec<String>, room: f64) -> Vec<String> {
     let mut lines: Vec<String> = Vec::new();
     for word in words {
         match lines.last_mut() {
             Some(line) => {
                 let glue = if line.ends_with('-') { "" } else { " " };
-                if line.chars().count() + glue.len() + word.chars().count() <= room {
+                if text_width(&format!("{line}{glue}{word}")) <= room {
                     line.push_str(glue);
                     line.push_str(&word);
                 } else {
@@ -188,14 +193,15 @@ fn remarks(group: &Group) -> Vec<String> {
     group.note.iter().cloned().chain(count).collect()
 }
 
-/// Width in units of `text` at font scale `size`.
-fn text_width(text: &str, size: u32) -> f64 {
-    text.chars().count() as f64 * GLYPH * f64::from(size)
+/// Width in units of ordinary text.
+fn text_width(text: &str) -> f64 {
+    font::text_width(text, TEXT_SIZE)
 }
 
-/// One box ready to draw: its statistics (none for an empty group) and its caption.
+/// One box ready to draw: its statistics (none for an empty group), its colour and its caption.
 struct Laid {
     stats: Option<BoxStats>,
+    fill: Rgb,
     caption: Vec<(String, Rgb)>,
 }
 
@@ -207,11 +213,11 @@ pub(super) fn layout(plot: &BoxPlot) -> Scene {
     let groups = || plot.panels.iter().flat_map(|p| &p.groups);
     let widest = groups()
         .flat_map(|g| label_words(&g.label).into_iter().chain(remarks(g)))
-        .map(|line| line.chars().count())
-        .max()
-        .unwrap_or(0);
-    let slot = MIN_SLOT.max(widest as f64 * GLYPH + 12.0);
-    let room = ((slot - 12.0) / GLYPH) as usize;
+        .map(|line| text_width(&line))
+        .fold(0.0, f64::max);
+    let slot = MIN_SLOT.max((widest + SLOT_PAD).ceil());
+    let room = slot - SLOT_PAD;
+    let legend = legend_entries(plot);
     let panels: Vec<Vec<Laid>> = plot
         .panels
         .iter()
@@ -223,6 +229,7 @@ pub(super) fn layout(plot: &BoxPlot) -> Scene {
                     let caption = label.map(|l| (l, INK));
                     Laid {
                         stats: box_stats(&g.values),
+                        fill: legend.colour(&g.label),
                         caption: caption
                             .chain(remarks(g).into_iter().map(|r| (r, MUTED)))
                             .collect(),
@@ -235,12 +242,12 @@ pub(super) fn layout(plot: &BoxPlot) -> Scene {
     let caption_lines = laid().map(|b| b.caption.len()).max().unwrap_or(0);
     let tick_width = ticks
         .iter()
-        .map(|(_, label)| text_width(label, 1))
+        .map(|(_, label)| text_width(label))
         .fold(0.0, f64::max)
         + TICK
         + 6.0;
-    let plot_top = MARGIN + 2.0 * GLYPH + 12.0 + LINE;
-    let plot_bottom = plot_top + MIN_PLOT_HEIGHT.max(text_width(&plot.y_label, 1) + 2.0 * LINE);
+    let plot_top = MARGIN + TITLE_SIZE + 12.0 + LINE;
+    let plot_bottom = plot_top + MIN_PLOT_HEIGHT.max(text_width(&plot.y_label) + 2.0 * LINE);
     let middle = (plot_top + plot_bottom) / 2.0;
 
     let mut scene = Scene {
@@ -253,7 +260,7 @@ pub(super) fn layout(plot: &BoxPlot) -> Scene {
     for (panel, boxes) in plot.panels.iter().zip(&panels) {
         let left = x + tick_width;
         let slots = boxes.len().max(1) as f64;
-        let width = (slot * slots).max(text_width(&panel.title, 1) + 2.0 * GLYPH);
+        let width = (slot * slots).max(text_width(&panel.title) + 2.0 * SLOT_PAD);
         let frame = Frame {
             left,
             top: plot_top,
@@ -273,7 +280,10 @@ pub(super) fn layout(plot: &BoxPlot) -> Scene {
         for (i, b) in boxes.iter().enumerate() {
             let centre = left + slot * (i as f64 + 0.5);
             match &b.stats {
-                Some(s) => draw_box(&mut scene, &axis, &frame, s, centre, slot * BOX_SHARE),
+                Some(s) => {
+                    let place = (centre, slot * BOX_SHARE);
+                    draw_box(&mut scene, &axis, &frame, s, place, b.fill)
+                }
                 None => scene.text("no data", centre, middle, Anchor::Middle, MUTED),
             }
             for (j, (line, color)) in b.caption.iter().enumerate() {
@@ -287,15 +297,29 @@ pub(super) fn layout(plot: &BoxPlot) -> Scene {
         x = frame.right + PANEL_GAP;
     }
     let mut bottom = plot_bottom + TICK + 4.0 + LINE * caption_lines as f64 + 4.0;
-    let mut width = (x - PANEL_GAP + MARGIN).max(text_width(&plot.title, 2) + 2.0 * MARGIN);
+    let title_width = font::text_width(&plot.title, TITLE_SIZE);
+    let mut width = (x - PANEL_GAP + MARGIN).max(title_width + 2.0 * MARGIN);
+    let widest_entry = legend
+        .entries
+        .iter()
+        .map(|(label, _)| legend_entry_width(label))
+        .fold(0.0, f64::max);
+    width = width.max(MARGIN + LINE + widest_entry + MARGIN).ceil();
+    bottom = draw_legend(&mut scene, &legend, MARGIN + LINE, width - MARGIN, bottom);
     if let Some(note) = axis.footnote() {
-        width = width.max(text_width(&note, 1) + 2.0 * MARGIN);
+        width = width.max(text_width(&note) + 2.0 * MARGIN);
         scene.text(&note, MARGIN, bottom + LINE / 2.0, Anchor::Start, MUTED);
         bottom += LINE;
     }
-    let title = (&plot.title, width / 2.0, MARGIN + GLYPH, 2, false, true);
-    let y_label = (&plot.y_label, MARGIN + LINE / 2.0, middle, 1, true, false);
-    for (text, x, y, size, vertical, bold) in [title, y_label] {
+    let title = (
+        &plot.title,
+        width / 2.0,
+        MARGIN + TITLE_SIZE / 2.0,
+        TITLE_SIZE,
+        false,
+    );
+    let y_label = (&plot.y_label, MARGIN + LINE / 2.0, middle, TEXT_SIZE, true);
+    for (text, x, y, size, vertical) in [title, y_label] {
         scene.marks.push(Mark::Text(TextMark {
             text: text.clone(),
             x,
@@ -304,7 +328,6 @@ pub(super) fn layout(plot: &BoxPlot) -> Scene {
                 size,
                 anchor: Anchor::Middle,
                 vertical,
-                bold,
                 color: INK,
             },
         }));
@@ -349,7 +372,14 @@ fn draw_axis(scene: &mut Scene, ticks: &[(f64, String)], frame: &Frame) {
 }
 
 /// One box: filled rectangle from q1 to q3, median, whiskers with caps, outliers as dots.
-fn draw_box(scene: &mut Scene, axis: &Axis, frame: &Frame, s: &BoxStats, centre: f64, width: f64) {
+fn draw_box(
+    scene: &mut Scene,
+    axis: &Axis,
+    frame: &Frame,
+    s: &BoxStats,
+    (centre, width): (f64, f64),
+    fill: Rgb,
+) {
     let y = |v: f64| frame.y(axis.share(v));
     let (left, right) = (centre - width / 2.0, centre + width / 2.0);
     let (cap_left, cap_right) = (centre - width / 4.0, centre + width / 4.0);
@@ -362,7 +392,7 @@ fn draw_box(scene: &mut Scene, axis: &Axis, frame: &Frame, s: &BoxStats, centre:
         y: y(s.q3),
         w: width,
         h: y(s.q1) - y(s.q3),
-        fill: BOX_FILL,
+        fill,
         stroke: INK,
     }));
     scene.line((left, y(s.median)), (right, y(s.median)), 2.0, INK);
@@ -374,4 +404,64 @@ fn draw_box(scene: &mut Scene, axis: &Axis, frame: &Frame, s: &BoxStats, centre:
             color: INK,
         }));
     }
+}
+
+/// The legend: each distinct group label once, in order of first appearance, with its colour.
+struct Legend {
+    entries: Vec<(String, Rgb)>,
+}
+
+impl Legend {
+    /// The colour of the group labelled `label` (the first colour for an unknown label).
+    fn colour(&self, label: &str) -> Rgb {
+        self.entries
+            .iter()
+            .find(|(l, _)| l == label)
+            .map_or(PALETTE[0], |(_, c)| *c)
+    }
+}
+
+/// The figure's legend: labels in order of first appearance, colours cycling through [`PALETTE`].
+fn legend_entries(plot: &BoxPlot) -> Legend {
+    let mut entries: Vec<(String, Rgb)> = Vec::new();
+    for group in plot.panels.iter().flat_map(|p| &p.groups) {
+        if !entries.iter().any(|(l, _)| *l == group.label) {
+            let colour = PALETTE[entries.len() % PALETTE.len()];
+            entries.push((group.label.clone(), colour));
+        }
+    }
+    Legend { entries }
+}
+
+/// Draws the legend in rows from `left` to `right` starting at `top`; returns the new bottom.
+fn draw_legend(scene: &mut Scene, legend: &Legend, left: f64, right: f64, top: f64) -> f64 {
+    if legend.entries.is_empty() {
+        return top;
+    }
+    let row_height = LINE + 6.0;
+    let (mut x, mut y) = (left, top + 6.0);
+    for (label, colour) in &legend.entries {
+        let width = legend_entry_width(label);
+        if x > left && x + width > right {
+            x = left;
+            y += row_height;
+        }
+        let middle = y + row_height / 2.0;
+        scene.marks.push(Mark::Rect(RectMark {
+            x,
+            y: middle - SWATCH / 2.0,
+            w: SWATCH,
+            h: SWATCH,
+            fill: *colour,
+            stroke: INK,
+        }));
+        scene.text(label, x + SWATCH + 6.0, middle, Anchor::Start, INK);
+        x += width;
+    }
+    y + row_height + 4.0
+}
+
+/// Width of a legend entry: swatch, gap, label and the space before the next entry.
+fn legend_entry_width(label: &str) -> f64 {
+    SWATCH + 6.0 + text_width(label) + 2.0 * SWATCH
 }

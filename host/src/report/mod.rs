@@ -1,9 +1,17 @@
-//! Reports of a reproduction: figures drawn without system fonts, so they render identically
-//! on any machine.
+//! Figures drawn with plotters, as SVG and PNG, with an embedded font so they render the same
+//! on every machine: the reproduction's box plots, a design's convergence and a machine's state
+//! occupancy.
 
+mod canvas;
+mod chart;
+pub mod convergence;
 pub mod figure;
+pub mod font;
 mod layout;
-mod raster;
+pub mod occupancy;
 mod scene;
 
-pub use figure::{box_stats, BoxPlot, BoxStats, FigureError, Group, Panel};
+pub use canvas::{Drawing, FigureError, Rgb, MAX_SIDE, PNG_SCALE};
+pub use convergence::{convergence_plot, ConvergencePlot};
+pub use figure::{box_stats, BoxPlot, BoxStats, Group, Panel, PALETTE};
+pub use occupancy::{Occupancy, OccupancyPlot};

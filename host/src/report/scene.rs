@@ -1,9 +1,34 @@
-//! A laid-out figure as a list of marks in abstract units, and its two renderings: SVG elements
-//! and PNG pixels. Both draw the same list, so the SVG and the PNG agree.
+//! A laid-out figure as a list of marks in abstract units, painted with plotters' elements onto
+//! either backend, so the SVG and the PNG agree.
 
-use std::fmt::Write as _;
+use plotters::coord::Shift;
+use plotters::prelude::{
+    Circle, DrawingArea, DrawingAreaErrorKind, DrawingBackend, FontDesc, FontFamily, FontStyle,
+    FontTransform, PathElement, Rectangle, Text,
+};
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+use plotters::style::Color as _;
 
-use super::raster::{Anchor, Raster, RasterError, Rgb, TextStyle};
+use super::canvas::{color, DrawResult, Drawing, Rgb};
+use super::font;
+
+/// Where a text's anchor sits along it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Anchor {
+    Start,
+    Middle,
+    End,
+}
+
+/// How a text is drawn: size in units, anchor (the text is centred vertically on its point),
+/// rotation (vertical text reads bottom to top) and colour.
+#[derive(Debug, Clone, PartialEq)]
+pub(super) struct TextStyle {
+    pub size: f64,
+    pub anchor: Anchor,
+    pub vertical: bool,
+    pub color: Rgb,
+}
 
 /// A box of the plot: a filled rectangle with a one-unit outline (class `box` in SVG).
 #[derive(Debug, Clone, PartialEq)]
@@ -62,6 +87,9 @@ pub(super) struct Scene {
     pub marks: Vec<Mark>,
 }
 
+/// Size in units of ordinary text (labels, ticks, captions).
+pub(super) const TEXT_SIZE: f64 = 13.0;
+
 impl Scene {
     pub fn line(&mut self, (x1, y1): (f64, f64), (x2, y2): (f64, f64), width: f64, color: Rgb) {
         let (x1, x2) = (x1.min(x2), x1.max(x2));
@@ -82,134 +110,69 @@ impl Scene {
             x,
             y,
             style: TextStyle {
-                size: 1,
+                size: TEXT_SIZE,
                 anchor,
                 vertical: false,
-                bold: false,
                 color,
             },
         }));
     }
 }
 
-impl Scene {
-    /// The marks drawn onto a raster of `scale` pixels per unit, encoded as PNG.
-    pub fn to_png(&self, scale: u32) -> Result<Vec<u8>, RasterError> {
-        let mut raster = Raster::new(self.width, self.height, scale, self.background)?;
+impl Drawing for Scene {
+    fn size(&self) -> (f64, f64) {
+        (self.width, self.height)
+    }
+
+    /// Paints the marks in order with plotters' elements, every coordinate times `scale`.
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>, scale: f64) -> DrawResult {
+        let px = |v: f64| (v * scale).round() as i32;
+        let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+        area.fill(&color(self.background)).map_err(err)?;
         for mark in &self.marks {
             match mark {
                 Mark::Rect(r) => {
-                    raster.fill_rect(r.x, r.y, r.x + r.w, r.y + r.h, r.fill);
-                    raster.stroke_rect(r.x, r.y, r.x + r.w, r.y + r.h, r.stroke);
+                    let corners = [(px(r.x), px(r.y)), (px(r.x + r.w), px(r.y + r.h))];
+                    area.draw(&Rectangle::new(corners, color(r.fill).filled()))
+                        .map_err(err)?;
+                    let outline = color(r.stroke).stroke_width(px(1.0).max(1) as u32);
+                    area.draw(&Rectangle::new(corners, outline)).map_err(err)?;
                 }
                 Mark::Line(l) => {
-                    let half = l.width / 2.0;
-                    raster.fill_rect(l.x1 - half, l.y1 - half, l.x2 + half, l.y2 + half, l.color)
+                    let width = px(l.width).max(1) as u32;
+                    let points = vec![(px(l.x1), px(l.y1)), (px(l.x2), px(l.y2))];
+                    area.draw(&PathElement::new(
+                        points,
+                        color(l.color).stroke_width(width),
+                    ))
+                    .map_err(err)?;
                 }
-                Mark::Dot(d) => raster.dot(d.x, d.y, d.r, d.color),
-                Mark::Text(t) => raster.text(&t.text, t.x, t.y, &t.style),
+                Mark::Dot(d) => {
+                    let style = color(d.color).stroke_width(px(1.0).max(1) as u32);
+                    area.draw(&Circle::new((px(d.x), px(d.y)), px(d.r).max(1), style))
+                        .map_err(err)?;
+                }
+                Mark::Text(t) => {
+                    let s = &t.style;
+                    let h = match s.anchor {
+                        Anchor::Start => HPos::Left,
+                        Anchor::Middle => HPos::Center,
+                        Anchor::End => HPos::Right,
+                    };
+                    let mut font = FontDesc::new(
+                        FontFamily::Name(font::SVG_FAMILY),
+                        s.size * scale,
+                        FontStyle::Normal,
+                    );
+                    if s.vertical {
+                        font = font.transform(FontTransform::Rotate270);
+                    }
+                    let style = font.color(&color(s.color)).pos(Pos::new(h, VPos::Center));
+                    area.draw(&Text::new(t.text.clone(), (px(t.x), px(t.y)), style))
+                        .map_err(err)?;
+                }
             }
         }
-        raster.encode_png()
+        Ok(())
     }
-}
-
-impl Scene {
-    /// The marks as SVG elements. Coordinates are printed to 0.1 unit, enough for the layout and
-    /// short enough to keep files small; text uses the generic monospace family at a size whose
-    /// advance (about 0.6 em) fits the layout's 8-unit cell.
-    pub fn to_svg(&self) -> String {
-        let mut out = String::new();
-        let (w, h) = (self.width, self.height);
-        let _ = writeln!(
-            out,
-            r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="monospace">"#
-        );
-        let _ = writeln!(
-            out,
-            r#"<rect class="background" width="{w}" height="{h}" fill="{}"/>"#,
-            hex(self.background)
-        );
-        for mark in &self.marks {
-            let _ = match mark {
-                Mark::Rect(r) => writeln!(
-                    out,
-                    r#"<rect class="box" x="{:.1}" y="{:.1}" width="{:.1}" height="{:.1}" fill="{}" stroke="{}" stroke-width="1"/>"#,
-                    r.x,
-                    r.y,
-                    r.w,
-                    r.h,
-                    hex(r.fill),
-                    hex(r.stroke)
-                ),
-                Mark::Line(l) => writeln!(
-                    out,
-                    r#"<line x1="{:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="{}" stroke-width="{}" stroke-linecap="square"/>"#,
-                    l.x1,
-                    l.y1,
-                    l.x2,
-                    l.y2,
-                    hex(l.color),
-                    l.width
-                ),
-                Mark::Dot(d) => writeln!(
-                    out,
-                    r#"<circle cx="{:.1}" cy="{:.1}" r="{}" fill="{}"/>"#,
-                    d.x,
-                    d.y,
-                    d.r,
-                    hex(d.color)
-                ),
-                Mark::Text(t) => writeln!(out, "{}", svg_text(t)),
-            };
-        }
-        out.push_str("</svg>\n");
-        out
-    }
-}
-
-/// One `<text>` element, centred vertically on its anchor like the raster's glyphs.
-fn svg_text(t: &TextMark) -> String {
-    let s = &t.style;
-    let anchor = match s.anchor {
-        Anchor::Start => "start",
-        Anchor::Middle => "middle",
-        Anchor::End => "end",
-    };
-    let rotate = if s.vertical {
-        format!(r#" transform="rotate(-90 {:.1} {:.1})""#, t.x, t.y)
-    } else {
-        String::new()
-    };
-    let weight = if s.bold { r#" font-weight="bold""# } else { "" };
-    format!(
-        r#"<text x="{:.1}" y="{:.1}" font-size="{}" text-anchor="{anchor}" dominant-baseline="central" fill="{}"{weight}{rotate}>{}</text>"#,
-        t.x,
-        t.y,
-        13 * s.size,
-        hex(s.color),
-        escape(&t.text)
-    )
-}
-
-/// `#rrggbb`.
-fn hex([r, g, b]: Rgb) -> String {
-    format!("#{r:02x}{g:02x}{b:02x}")
-}
-
-/// Text safe inside an XML element: markup characters escaped, control characters (not allowed
-/// in XML) replaced by `?`.
-fn escape(text: &str) -> String {
-    let mut out = String::with_capacity(text.len());
-    for c in text.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            c if c.is_control() => out.push('?'),
-            c => out.push(c),
-        }
-    }
-    out
 }

@@ -495,7 +495,7 @@ impl Report {
         put("tables.md", self.tables().as_bytes())?;
         put("summary.txt", self.summary().as_bytes())?;
         let figure = self.figure();
-        put("figure.svg", figure.to_svg().as_bytes())?;
+        put("figure.svg", figure.to_svg()?.as_bytes())?;
         put("figure.png", &figure.to_png()?)?;
         Ok(written)
     }

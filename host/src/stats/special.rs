@@ -1,172 +1,48 @@
-//! Special functions behind the p-values and quantiles: log-gamma, the regularized incomplete gamma
-//! and beta functions, and the normal, Student t, χ² and F distributions built on them.
+//! The distributions behind the p-values and quantiles, on statrs: the normal, Student t, χ² and
+//! F distributions as the tests need them (survival functions, two-sided p-values, quantiles).
 //!
-//! Implemented here rather than pulled from a statistics crate so the whole chain from data to
-//! p-value is in view and tested against closed forms.
+//! statrs lacks the studentized range that Nemenyi's critical difference needs; its infinite-df
+//! case (the range of k standard normals) is computed here, by numerical integration.
 
-use std::f64::consts::{PI, SQRT_2};
+use statrs::distribution::{ChiSquared, ContinuousCDF, FisherSnedecor, Normal, StudentsT};
+use statrs::function::gamma::gamma_ur;
 
-/// Relative tolerance at which series and continued fractions stop.
-const EPSILON: f64 = 1e-16;
-/// Smallest magnitude the modified Lentz algorithm lets a denominator take.
-const TINY: f64 = 1e-300;
-/// Iteration cap of the series and continued fractions; convergence takes far fewer steps for the
-/// arguments statistics produces, and hitting the cap still leaves a result accurate to ~1e-10.
-const MAX_ITERATIONS: usize = 10_000;
-
-/// Lanczos coefficients (g = 7, n = 9): ln Γ to about 15 significant digits.
-const LANCZOS: [f64; 9] = [
-    0.999_999_999_999_809_9,
-    676.520_368_121_885_1,
-    -1_259.139_216_722_402_8,
-    771.323_428_777_653_1,
-    -176.615_029_162_140_6,
-    12.507_343_278_686_905,
-    -0.138_571_095_265_720_12,
-    9.984_369_578_019_572e-6,
-    1.505_632_735_149_311_6e-7,
-];
-
-/// ln Γ(x) for x > 0.
-pub fn ln_gamma(x: f64) -> f64 {
-    if x < 0.5 {
-        // Reflection keeps the Lanczos sum in its accurate range.
-        return (PI / (PI * x).sin()).ln() - ln_gamma(1.0 - x);
-    }
-    let x = x - 1.0;
-    let t = x + 7.5;
-    let sum = LANCZOS[1..]
-        .iter()
-        .enumerate()
-        .fold(LANCZOS[0], |acc, (i, c)| acc + c / (x + (i + 1) as f64));
-    0.5 * (2.0 * PI).ln() + (x + 0.5) * t.ln() - t + sum.ln()
+/// The standard normal distribution.
+fn standard_normal() -> Normal {
+    Normal::standard()
 }
 
-/// ln of the prefactor x^a e^(−x) / Γ(a) shared by both incomplete-gamma expansions.
-fn ln_gamma_prefactor(a: f64, x: f64) -> f64 {
-    a * x.ln() - x - ln_gamma(a)
-}
-
-/// Regularized lower incomplete gamma P(a, x) = γ(a, x) / Γ(a), for a > 0, x ≥ 0.
-pub fn gamma_p(a: f64, x: f64) -> f64 {
-    if x <= 0.0 {
-        0.0
-    } else if x < a + 1.0 {
-        gamma_series(a, x)
-    } else {
-        1.0 - gamma_continued_fraction(a, x)
-    }
-}
-
-/// Regularized upper incomplete gamma Q(a, x) = 1 − P(a, x), accurate in the far tail.
-pub fn gamma_q(a: f64, x: f64) -> f64 {
-    if x <= 0.0 {
-        1.0
-    } else if x < a + 1.0 {
-        1.0 - gamma_series(a, x)
-    } else {
-        gamma_continued_fraction(a, x)
-    }
-}
-
-/// P(a, x) by its power series; converges fast for x < a + 1.
-fn gamma_series(a: f64, x: f64) -> f64 {
-    let mut denominator = a;
-    let mut term = 1.0 / a;
-    let mut sum = term;
-    for _ in 0..MAX_ITERATIONS {
-        denominator += 1.0;
-        term *= x / denominator;
-        sum += term;
-        if term.abs() < sum.abs() * EPSILON {
-            break;
-        }
-    }
-    sum * ln_gamma_prefactor(a, x).exp()
-}
-
-/// Q(a, x) by its continued fraction (modified Lentz); converges fast for x ≥ a + 1.
-fn gamma_continued_fraction(a: f64, x: f64) -> f64 {
-    let mut b = x + 1.0 - a;
-    let mut c = 1.0 / TINY;
-    let mut d = 1.0 / b;
-    let mut h = d;
-    for i in 1..MAX_ITERATIONS {
-        let an = -(i as f64) * (i as f64 - a);
-        b += 2.0;
-        d = an * d + b;
-        if d.abs() < TINY {
-            d = TINY;
-        }
-        c = b + an / c;
-        if c.abs() < TINY {
-            c = TINY;
-        }
-        d = 1.0 / d;
-        let delta = d * c;
-        h *= delta;
-        if (delta - 1.0).abs() < EPSILON {
-            break;
-        }
-    }
-    h * ln_gamma_prefactor(a, x).exp()
-}
-
-/// Regularized incomplete beta I_x(a, b), for a, b > 0 and 0 ≤ x ≤ 1.
-pub fn beta_inc(a: f64, b: f64, x: f64) -> f64 {
-    if x <= 0.0 {
-        return 0.0;
-    }
-    if x >= 1.0 {
-        return 1.0;
-    }
-    let ln_front = ln_gamma(a + b) - ln_gamma(a) - ln_gamma(b) + a * x.ln() + b * (-x).ln_1p();
-    // The continued fraction converges fast on this side of the mean; use symmetry on the other.
-    if x < (a + 1.0) / (a + b + 2.0) {
-        ln_front.exp() * beta_continued_fraction(a, b, x) / a
-    } else {
-        1.0 - ln_front.exp() * beta_continued_fraction(b, a, 1.0 - x) / b
-    }
-}
-
-/// The continued fraction of I_x(a, b) (modified Lentz).
-fn beta_continued_fraction(a: f64, b: f64, x: f64) -> f64 {
-    let clamp = |v: f64| if v.abs() < TINY { TINY } else { v };
-    let mut c = 1.0;
-    let mut d = 1.0 / clamp(1.0 - (a + b) * x / (a + 1.0));
-    let mut h = d;
-    for m in 1..MAX_ITERATIONS {
-        let m = m as f64;
-        let even = m * (b - m) * x / ((a + 2.0 * m - 1.0) * (a + 2.0 * m));
-        d = 1.0 / clamp(1.0 + even * d);
-        c = clamp(1.0 + even / c);
-        h *= d * c;
-        let odd = -(a + m) * (a + b + m) * x / ((a + 2.0 * m) * (a + 2.0 * m + 1.0));
-        d = 1.0 / clamp(1.0 + odd * d);
-        c = clamp(1.0 + odd / c);
-        let delta = d * c;
-        h *= delta;
-        if (delta - 1.0).abs() < EPSILON {
-            break;
-        }
-    }
-    h
+/// Student's t with `df` degrees of freedom; `None` unless df > 0.
+fn students_t(df: f64) -> Option<StudentsT> {
+    StudentsT::new(0.0, 1.0, df).ok()
 }
 
 /// Standard normal distribution function Φ(z).
+///
+/// statrs' `Normal::cdf` goes through its `erfc`, accurate to about 1e-11 only; Φ is taken from
+/// its regularized incomplete gamma instead: Φ(z) = erfc(−z/√2)/2 and erfc(y) = Q(1/2, y²), y ≥ 0.
 pub fn normal_cdf(z: f64) -> f64 {
-    // Φ(z) = erfc(−z/√2)/2 and erfc(y) = Q(1/2, y²) for y ≥ 0.
-    let y = z / SQRT_2;
+    if z.is_nan() {
+        return f64::NAN;
+    }
+    if z.is_infinite() {
+        return if z > 0.0 { 1.0 } else { 0.0 };
+    }
+    let y = z / std::f64::consts::SQRT_2;
+    if y * y == 0.0 {
+        return 0.5;
+    }
+    let tail = 0.5 * gamma_ur(0.5, y * y);
     if y < 0.0 {
-        0.5 * gamma_q(0.5, y * y)
+        tail
     } else {
-        1.0 - 0.5 * gamma_q(0.5, y * y)
+        1.0 - tail
     }
 }
 
 /// Standard normal density φ(z).
 pub fn normal_pdf(z: f64) -> f64 {
-    (-0.5 * z * z).exp() / (2.0 * PI).sqrt()
+    (-0.5 * z * z).exp() / (2.0 * std::f64::consts::PI).sqrt()
 }
 
 /// Standard normal quantile Φ⁻¹(p) for 0 < p < 1 (±∞ at the ends).
@@ -177,69 +53,25 @@ pub fn normal_quantile(p: f64) -> f64 {
     if p >= 1.0 {
         return f64::INFINITY;
     }
-    // Acklam's rational approximation (relative error 1.15e-9) ...
-    const A: [f64; 6] = [
-        -3.969_683_028_665_376e1,
-        2.209_460_984_245_205e2,
-        -2.759_285_104_469_687e2,
-        1.383_577_518_672_69e2,
-        -3.066_479_806_614_716e1,
-        2.506_628_277_459_239,
-    ];
-    const B: [f64; 5] = [
-        -5.447_609_879_822_406e1,
-        1.615_858_368_580_409e2,
-        -1.556_989_798_598_866e2,
-        6.680_131_188_771_972e1,
-        -1.328_068_155_288_572e1,
-    ];
-    const C: [f64; 6] = [
-        -7.784_894_002_430_293e-3,
-        -3.223_964_580_411_365e-1,
-        -2.400_758_277_161_838,
-        -2.549_732_539_343_734,
-        4.374_664_141_464_968,
-        2.938_163_982_698_783,
-    ];
-    const D: [f64; 4] = [
-        7.784_695_709_041_462e-3,
-        3.224_671_290_700_398e-1,
-        2.445_134_137_142_996,
-        3.754_408_661_907_416,
-    ];
-    let tail = |q: f64| {
-        (((((C[0] * q + C[1]) * q + C[2]) * q + C[3]) * q + C[4]) * q + C[5])
-            / ((((D[0] * q + D[1]) * q + D[2]) * q + D[3]) * q + 1.0)
-    };
-    let x = if p < 0.02425 {
-        tail((-2.0 * p.ln()).sqrt())
-    } else if p > 1.0 - 0.02425 {
-        -tail((-2.0 * (1.0 - p).ln()).sqrt())
-    } else {
-        let q = p - 0.5;
-        let r = q * q;
-        (((((A[0] * r + A[1]) * r + A[2]) * r + A[3]) * r + A[4]) * r + A[5]) * q
-            / (((((B[0] * r + B[1]) * r + B[2]) * r + B[3]) * r + B[4]) * r + 1.0)
-    };
-    // ... refined by one Halley step on Φ to full double precision.
+    // statrs' inverse, refined by one Halley step on the accurate Φ to full double precision.
+    let x = standard_normal().inverse_cdf(p);
+    if !x.is_finite() {
+        return x;
+    }
     let e = normal_cdf(x) - p;
-    let u = e * (2.0 * PI).sqrt() * (0.5 * x * x).exp();
+    let u = e * (2.0 * std::f64::consts::PI).sqrt() * (0.5 * x * x).exp();
     x - u / (1.0 + 0.5 * x * u)
 }
 
-/// Student t distribution function with `df` degrees of freedom.
+/// Student t distribution function with `df` degrees of freedom (NaN unless df > 0).
 pub fn student_t_cdf(t: f64, df: f64) -> f64 {
-    let tail = 0.5 * beta_inc(0.5 * df, 0.5, df / (df + t * t));
-    if t > 0.0 {
-        1.0 - tail
-    } else {
-        tail
-    }
+    students_t(df).map_or(f64::NAN, |d| d.cdf(t))
 }
 
 /// Two-sided p-value of a Student t statistic: P(|T| ≥ |t|).
 pub fn student_t_two_sided_p(t: f64, df: f64) -> f64 {
-    beta_inc(0.5 * df, 0.5, df / (df + t * t))
+    // 2·P(T ≥ |t|) from the survival function, accurate in the far tail.
+    students_t(df).map_or(f64::NAN, |d| (2.0 * d.sf(t.abs())).min(1.0))
 }
 
 /// Student t quantile: the t with P(T ≤ t) = p, for 0 < p < 1 and df > 0.
@@ -250,35 +82,38 @@ pub fn student_t_quantile(p: f64, df: f64) -> f64 {
     if p >= 1.0 {
         return f64::INFINITY;
     }
+    let Some(d) = students_t(df) else {
+        return f64::NAN;
+    };
     if p < 0.5 {
         return -student_t_quantile(1.0 - p, df);
     }
-    // The distribution function is monotone: bracket, then bisect to the last bit.
-    let mut high = 1.0;
-    while student_t_cdf(high, df) < p {
-        high *= 2.0;
-        if !high.is_finite() {
-            return f64::INFINITY;
-        }
-    }
-    let mut low = 0.0;
-    for _ in 0..200 {
-        let mid = 0.5 * (low + high);
-        if mid <= low || mid >= high {
+    // statrs inverts the incomplete beta to a few ulps short of full precision; Newton steps on
+    // the distribution function take the quantile to the last bits tabulated values have.
+    let mut t = d.inverse_cdf(p);
+    for _ in 0..4 {
+        let density = statrs::distribution::Continuous::pdf(&d, t);
+        if !(t.is_finite() && density > 0.0) {
             break;
         }
-        if student_t_cdf(mid, df) < p {
-            low = mid;
-        } else {
-            high = mid;
+        let step = (d.cdf(t) - p) / density;
+        t -= step;
+        if step.abs() <= f64::EPSILON * t.abs() {
+            break;
         }
     }
-    0.5 * (low + high)
+    t
 }
 
 /// Survival function of the χ² distribution: P(X ≥ x) with `df` degrees of freedom.
 pub fn chi_squared_sf(x: f64, df: f64) -> f64 {
-    gamma_q(0.5 * df, 0.5 * x)
+    if x <= 0.0 {
+        return 1.0;
+    }
+    if x == f64::INFINITY {
+        return 0.0;
+    }
+    ChiSquared::new(df).map_or(f64::NAN, |d| d.sf(x))
 }
 
 /// Survival function of the F distribution: P(X ≥ f) with (d1, d2) degrees of freedom.
@@ -286,7 +121,10 @@ pub fn f_sf(f: f64, d1: f64, d2: f64) -> f64 {
     if f <= 0.0 {
         return 1.0;
     }
-    beta_inc(0.5 * d2, 0.5 * d1, d2 / (d2 + d1 * f))
+    if f == f64::INFINITY {
+        return 0.0;
+    }
+    FisherSnedecor::new(d1, d2).map_or(f64::NAN, |d| d.sf(f))
 }
 
 /// Distribution function of the range of `k` independent standard normal variables (the
@@ -332,6 +170,11 @@ pub fn normal_range_quantile(alpha: f64, k: usize) -> f64 {
 
 #[cfg(test)]
 mod tests {
+    use std::f64::consts::{PI, SQRT_2};
+
+    use statrs::function::beta::beta_reg as beta_inc;
+    use statrs::function::gamma::{gamma_lr as gamma_p, gamma_ur as gamma_q, ln_gamma};
+
     use super::*;
 
     fn close(a: f64, b: f64, tolerance: f64) -> bool {
@@ -456,6 +299,20 @@ mod tests {
                 ));
             }
         }
+    }
+
+    #[test]
+    fn tails_and_edges_do_not_panic() {
+        assert_eq!(normal_cdf(0.0), 0.5);
+        assert_eq!(normal_cdf(1e-200), 0.5);
+        assert_eq!(
+            (normal_cdf(f64::INFINITY), normal_cdf(f64::NEG_INFINITY)),
+            (1.0, 0.0)
+        );
+        assert_eq!(chi_squared_sf(f64::INFINITY, 3.0), 0.0);
+        assert_eq!(f_sf(f64::INFINITY, 2.0, 5.0), 0.0);
+        assert!(student_t_cdf(1.0, 0.0).is_nan());
+        assert!(normal_cdf(f64::NAN).is_nan());
     }
 
     #[test]
