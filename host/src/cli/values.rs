@@ -1,12 +1,14 @@
 //! `pfsm values`: what the behaviour data say about each state of the machine that ran.
 
 use std::fmt::Write as _;
+use std::path::PathBuf;
 
 use anyhow::Result;
 use serde_json::{json, Value};
 
 use super::estimate::{data_json, load, write_data, DataArgs};
 use crate::estimate::{behaviour_values, Evidence};
+use crate::report::OccupancyPlot;
 
 /// Per state: episodes visiting it, time share, V_b and V_bp (the paper's Algorithm 1), and how
 /// often each transition fired.
@@ -14,6 +16,9 @@ use crate::estimate::{behaviour_values, Evidence};
 pub struct ValuesArgs {
     #[command(flatten)]
     pub data: DataArgs,
+    /// Also draw each state's share of control steps into FILE (.svg or .png).
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
 }
 
 /// Runs `pfsm values`.
@@ -21,6 +26,11 @@ pub fn run(args: ValuesArgs) -> Result<i32> {
     let data = load(&args.data)?;
     let evidence = Evidence::new(&data);
     let values = behaviour_values(&evidence);
+    if let Some(path) = &args.plot {
+        let states = data.machine.states();
+        let label = |s: u8| format!("S{s} {}", states[s as usize].behaviour.name());
+        OccupancyPlot::new(values.iter().map(|v| (label(v.state), v.time_share))).save(path)?;
+    }
     if args.data.json {
         let mut report = data_json(&data);
         report["states"] = Value::Array(

@@ -3,6 +3,7 @@
 //! out once in units; the SVG draws one pixel per unit, the PNG `scale` pixels per unit.
 
 use std::fmt;
+use std::path::{Path, PathBuf};
 
 use plotters::coord::Shift;
 use plotters::prelude::{BitMapBackend, DrawingArea, DrawingBackend, IntoDrawingArea, SVGBackend};
@@ -40,6 +41,10 @@ pub enum FigureError {
     Draw(String),
     /// The PNG encoder failed.
     Png(png::EncodingError),
+    /// A file name ends in neither `.svg` nor `.png`.
+    Format(PathBuf),
+    /// The file cannot be written.
+    Io(PathBuf, std::io::Error),
 }
 
 impl fmt::Display for FigureError {
@@ -51,6 +56,12 @@ impl fmt::Display for FigureError {
             ),
             Self::Draw(e) => write!(f, "cannot draw the figure: {e}"),
             Self::Png(e) => write!(f, "cannot encode the figure as PNG: {e}"),
+            Self::Format(path) => write!(
+                f,
+                "{}: a figure file must end in .svg or .png",
+                path.display()
+            ),
+            Self::Io(path, e) => write!(f, "cannot write {}: {e}", path.display()),
         }
     }
 }
@@ -59,7 +70,8 @@ impl std::error::Error for FigureError {
     fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
         match self {
             Self::Png(e) => Some(e),
-            Self::TooLarge { .. } | Self::Draw(_) => None,
+            Self::Io(_, e) => Some(e),
+            Self::TooLarge { .. } | Self::Draw(_) | Self::Format(_) => None,
         }
     }
 }
@@ -115,6 +127,20 @@ pub fn to_png(drawing: &impl Drawing, scale: u32) -> Result<Vec<u8>, FigureError
         writer.finish().map_err(FigureError::Png)?;
     }
     Ok(out)
+}
+
+/// Writes the drawing to `path`, as SVG or PNG after the file name's extension.
+pub fn save(drawing: &impl Drawing, path: &Path) -> Result<(), FigureError> {
+    let extension = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    let bytes = match extension.as_deref() {
+        Some("svg") => to_svg(drawing)?.into_bytes(),
+        Some("png") => to_png(drawing, PNG_SCALE)?,
+        _ => return Err(FigureError::Format(path.to_owned())),
+    };
+    std::fs::write(path, bytes).map_err(|e| FigureError::Io(path.to_owned(), e))
 }
 
 /// plotters' colour of an RGB triple.

@@ -27,6 +27,11 @@ pub fn convergence_plot(points: &[(u32, f64)]) -> ConvergencePlot {
 }
 
 impl ConvergencePlot {
+    /// Writes the plot to `path`, as SVG or PNG after its extension.
+    pub fn save(&self, path: &std::path::Path) -> Result<(), FigureError> {
+        canvas::save(self, path)
+    }
+
     /// The plot as a standalone SVG document.
     pub fn to_svg(&self) -> Result<String, FigureError> {
         canvas::to_svg(self)

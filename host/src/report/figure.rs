@@ -99,6 +99,11 @@ pub fn box_stats(values: &[f64]) -> Option<BoxStats> {
 }
 
 impl BoxPlot {
+    /// Writes the plot to `path`, as SVG or PNG after its extension.
+    pub fn save(&self, path: &std::path::Path) -> Result<(), FigureError> {
+        canvas::save(&layout(self), path)
+    }
+
     /// The figure as a standalone SVG document.
     pub fn to_svg(&self) -> Result<String, FigureError> {
         canvas::to_svg(&layout(self))

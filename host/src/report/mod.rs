@@ -11,7 +11,7 @@ mod layout;
 pub mod occupancy;
 mod scene;
 
-pub use canvas::{Drawing, FigureError, Rgb, MAX_SIDE, PNG_SCALE};
+pub use canvas::{save, Drawing, FigureError, Rgb, MAX_SIDE, PNG_SCALE};
 pub use convergence::{convergence_plot, ConvergencePlot};
 pub use figure::{box_stats, BoxPlot, BoxStats, Group, Panel, PALETTE};
 pub use occupancy::{Occupancy, OccupancyPlot};

@@ -25,6 +25,22 @@ pub struct OccupancyPlot {
 }
 
 impl OccupancyPlot {
+    /// The occupancy plot of `(label, time share)` pairs, one per state.
+    pub fn new(states: impl IntoIterator<Item = (String, f64)>) -> Self {
+        Self {
+            title: "State occupancy".into(),
+            states: states
+                .into_iter()
+                .map(|(label, time_share)| Occupancy { label, time_share })
+                .collect(),
+        }
+    }
+
+    /// Writes the plot to `path`, as SVG or PNG after its extension.
+    pub fn save(&self, path: &std::path::Path) -> Result<(), FigureError> {
+        canvas::save(self, path)
+    }
+
     /// The plot as a standalone SVG document.
     pub fn to_svg(&self) -> Result<String, FigureError> {
         canvas::to_svg(self)
