@@ -47,8 +47,11 @@ pub fn run(args: Args) -> Result<i32> {
             let dumps: Vec<(PathBuf, Vec<u8>)> = dumps
                 .into_iter()
                 .map(|p| dump::read(&p).map(|b| (p, b)))
-                .collect::<Result<_>>()?;
+                .collect::<Result<_, _>>()?;
             let facts = dump::run_facts(&dumps, run)?;
+            for warning in &facts.warnings {
+                eprintln!("pfsm: warning: {warning}");
+            }
             let record = RunRecord {
                 run: facts.run,
                 score,
