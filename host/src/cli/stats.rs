@@ -4,10 +4,8 @@ use std::fs::File;
 use std::io::{BufReader, Write};
 use std::path::PathBuf;
 
+use crate::stats::{friedman, nemenyi_critical_difference, read_table, FriedmanReport};
 use anyhow::{Context, Result};
-use serde_json::json;
-
-use crate::stats::{friedman, nemenyi_critical_difference, read_table};
 
 /// Statistical tests on tables of scores.
 #[derive(Debug, clap::Args)]
@@ -55,24 +53,8 @@ fn run_friedman(args: FriedmanArgs) -> Result<()> {
     let cd = nemenyi_critical_difference(test.treatments, test.blocks, args.alpha);
     let mut out = std::io::stdout().lock();
     if args.json {
-        let ranks: serde_json::Map<String, serde_json::Value> = table
-            .columns
-            .iter()
-            .zip(&test.mean_ranks)
-            .map(|(name, rank)| (name.clone(), json!(rank)))
-            .collect();
-        let report = json!({
-            "blocks": test.blocks,
-            "treatments": test.treatments,
-            "chi_squared": test.chi_squared,
-            "df": test.df,
-            "p_value": test.p_value,
-            "iman_davenport": test.iman_davenport.map(|f| json!({
-                "f": f.f, "df1": f.df1, "df2": f.df2, "p_value": f.p_value,
-            })),
-            "mean_ranks": ranks,
-            "nemenyi": { "alpha": args.alpha, "critical_difference": cd },
-        });
+        let report = FriedmanReport::new(&test, &table.columns, args.alpha);
+        let report = serde_json::to_string(&report)?;
         writeln!(out, "{report}")?;
         return Ok(());
     }

@@ -28,12 +28,69 @@ pub struct Friedman {
 }
 
 /// An F statistic with its degrees of freedom and upper-tail p-value.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct FTest {
     pub f: f64,
     pub df1: f64,
     pub df2: f64,
     pub p_value: f64,
+}
+
+/// The `--json` document of `pfsm stats friedman`.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct FriedmanReport {
+    /// Rows of the table (blocks, e.g. machines).
+    pub blocks: usize,
+    /// Columns of the table (treatments, e.g. estimators).
+    pub treatments: usize,
+    /// Tie-corrected Friedman statistic.
+    pub chi_squared: f64,
+    /// Its degrees of freedom, treatments − 1.
+    pub df: usize,
+    /// P(χ² ≥ chi_squared).
+    pub p_value: f64,
+    /// Iman–Davenport F (`f`, `df1`, `df2`, `p_value`); null when every block ranks the
+    /// treatments the same way.
+    pub iman_davenport: Option<FTest>,
+    /// Mean rank of each treatment by column name (1 = smallest value).
+    pub mean_ranks: std::collections::BTreeMap<String, f64>,
+    pub nemenyi: NemenyiReport,
+}
+
+/// Nemenyi's critical difference at a significance level.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct NemenyiReport {
+    pub alpha: f64,
+    /// Two mean ranks further apart than this differ significantly; null with fewer than two
+    /// treatments or blocks.
+    pub critical_difference: Option<f64>,
+}
+
+impl FriedmanReport {
+    /// The report of `test` on a table with these column names, with the Nemenyi CD at `alpha`.
+    pub fn new(test: &Friedman, columns: &[String], alpha: f64) -> Self {
+        Self {
+            blocks: test.blocks,
+            treatments: test.treatments,
+            chi_squared: test.chi_squared,
+            df: test.df,
+            p_value: test.p_value,
+            iman_davenport: test.iman_davenport,
+            mean_ranks: columns
+                .iter()
+                .cloned()
+                .zip(test.mean_ranks.iter().copied())
+                .collect(),
+            nemenyi: NemenyiReport {
+                alpha,
+                critical_difference: nemenyi_critical_difference(
+                    test.treatments,
+                    test.blocks,
+                    alpha,
+                ),
+            },
+        }
+    }
 }
 
 /// Why a Friedman test cannot be computed.

@@ -1,6 +1,6 @@
 //! Statistics for comparing machines and estimators: Friedman's test with Nemenyi's critical
-//! difference, two-sample tests, Student t and bootstrap intervals, and the special functions
-//! their p-values need.
+//! difference, two-sample tests, Student t and bootstrap intervals; the distributions behind their
+//! p-values come from statrs (`special` adds the studentized range it lacks).
 
 pub mod bootstrap;
 pub mod friedman;
@@ -14,6 +14,7 @@ pub mod two_sample;
 pub use bootstrap::{bootstrap, Bootstrap, BootstrapError, BootstrapIntervals};
 pub use friedman::{
     friedman, nemenyi_critical_difference, nemenyi_q, FTest, Friedman, FriedmanError,
+    FriedmanReport, NemenyiReport,
 };
 pub use interval::{student_t, Interval, IntervalError};
 pub use quantile::quantile;
