@@ -3,6 +3,7 @@
 pub mod campaign;
 pub mod cli;
 pub mod csv_text;
+pub mod decoded;
 pub mod design;
 pub mod dump;
 pub mod episode;

@@ -19,8 +19,10 @@ use std::collections::BTreeMap;
 use std::io::{Seek, Write};
 
 use pfsm_shared::robot::CONTROL_PERIOD_MS;
-use pfsm_shared::trace::{Device, FaultKind, Header, Record};
+use pfsm_shared::trace::{Header, Record};
 use serde::Serialize;
+
+use crate::decoded::{device_name, fault_name};
 
 /// Why an MCAP file could not be written.
 #[derive(Debug, thiserror::Error)]
@@ -98,29 +100,6 @@ const STEP_SCHEMA: &str = r#"{"$schema":"https://json-schema.org/draft/2020-12/s
 const EVENT_SCHEMA: &str = r#"{"$schema":"https://json-schema.org/draft/2020-12/schema","title":"pfsm.Event","description":"A device fault, a buffer overflow or the end of a robot's trace","type":"object","properties":{"robot":{"type":"integer","minimum":0},"kind":{"type":"string","enum":["fault","overflow","end"]},"index":{"type":"integer","minimum":0},"device":{"type":["string","null"]},"fault":{"type":["string","null"]},"dropped":{"type":["integer","null"]}},"required":["robot","kind","index"]}"#;
 
 const RUN_SCHEMA: &str = r#"{"$schema":"https://json-schema.org/draft/2020-12/schema","title":"pfsm.Run","description":"The run record: the swarm's score","type":"object","properties":{"run":{"type":"integer","minimum":0},"score":{"type":"number","description":"the swarm's score F"},"robots":{"type":"integer","minimum":0},"steps":{"type":"integer","minimum":0},"reward":{"type":["number","null"],"description":"per-robot reward F / n"}},"required":["run","score","robots","steps"]}"#;
-
-/// Name of a device in messages and CSV.
-pub fn device_name(d: Device) -> String {
-    match d {
-        Device::GroundSensor => "ground".into(),
-        Device::RangeAndBearing => "range-and-bearing".into(),
-        Device::Proximity => "proximity".into(),
-        Device::Wheels => "wheels".into(),
-        Device::Unknown(c) => format!("unknown-{c}"),
-    }
-}
-
-/// Name of a fault kind in messages and CSV.
-pub fn fault_name(k: FaultKind) -> String {
-    match k {
-        FaultKind::Nack => "nack".into(),
-        FaultKind::Bus => "bus".into(),
-        FaultKind::BadData => "bad-data".into(),
-        FaultKind::Absent => "absent".into(),
-        FaultKind::Recovered => "recovered".into(),
-        FaultKind::Unknown(c) => format!("unknown-{c}"),
-    }
-}
 
 /// The metadata of a robot header.
 pub fn header_metadata(h: &Header) -> BTreeMap<String, String> {

@@ -4,13 +4,12 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::PathBuf;
 
+use crate::decoded::{device_name, fault_name, DecodedRecord};
+use crate::dump;
+use crate::mcap_export::write_mcap;
 use anyhow::{bail, Context, Result};
 use clap::{Args as ClapArgs, ValueEnum};
 use pfsm_shared::trace::{Decoder, Record};
-use serde_json::json;
-
-use crate::dump;
-use crate::mcap_export::{device_name, fault_name, write_mcap};
 
 #[derive(Debug, ClapArgs)]
 pub struct Args {
@@ -112,36 +111,11 @@ fn write_text(
         return Ok(());
     }
     for record in records {
-        writeln!(out, "{}", record_json(&record))?;
+        serde_json::to_writer(&mut out, &DecodedRecord::from(&record))?;
+        out.write_all(b"\n")?;
     }
     out.flush()?;
     Ok(())
-}
-
-/// The JSON form of a record (`kind` says which).
-pub fn record_json(record: &Record) -> serde_json::Value {
-    match record {
-        Record::Header(h) => json!({
-            "kind": "header", "robot": h.robot, "version": h.version, "run": h.run, "seed": h.seed,
-            "machine": h.machine.to_string(), "control_period_ms": h.control_period_ms,
-        }),
-        Record::Step { robot, index, step } => json!({
-            "kind": "step", "robot": robot, "index": index, "state": step.state,
-            "entering": step.entering, "ground": step.observation.ground.name(),
-            "neighbours": step.observation.neighbours, "fired": step.fired,
-        }),
-        Record::Fault { robot, fault } => json!({
-            "kind": "fault", "robot": robot, "index": fault.step,
-            "device": device_name(fault.device), "fault": fault_name(fault.kind),
-        }),
-        Record::Overflow { robot, overflow } => json!({
-            "kind": "overflow", "robot": robot, "index": overflow.step, "dropped": overflow.dropped,
-        }),
-        Record::End { robot, end } => json!({ "kind": "end", "robot": robot, "steps": end.steps }),
-        Record::Run(r) => json!({
-            "kind": "run", "run": r.run, "score": r.score, "robots": r.robots, "steps": r.steps,
-        }),
-    }
 }
 
 /// The CSV row of a record (see [`CSV_COLUMNS`]); the csv writer quotes fields as needed.
