@@ -1,4 +1,20 @@
 //! Library behind the `pfsm` binary: the binary parses arguments, this crate does the work.
+//!
+//! | module | what it holds |
+//! |---|---|
+//! | [`campaign`] | many swarm runs of given machines on the simulator, their dumps and scores |
+//! | [`cli`] | the `pfsm` subcommands: argument parsing and printing (the only user of clap) |
+//! | [`csv_text`] | CSV documents written with the csv crate, quoting what needs it |
+//! | [`decoded`] | decoded trace records as typed rows (`pfsm decode`'s JSON lines) |
+//! | [`design`] | automatic design by iterated F-Race on the simulator |
+//! | [`dump`] | trace dumps on disk: reading, damage summaries, assembling run dumps |
+//! | [`episode`] | per-robot episodes and run rewards from decoded dumps |
+//! | [`estimate`] | the paper's estimators of a modified machine's score |
+//! | [`mcap_export`] | a dump as an MCAP file for Foxglove |
+//! | [`ope`] | the generic off-policy evaluation core |
+//! | [`report`] | figures (box plots, convergence, occupancy) drawn with plotters |
+//! | [`reproduce`] | the paper's two experiments end to end |
+//! | [`stats`] | Friedman, Nemenyi, two-sample tests, intervals, bootstrap, CSV tables |
 
 pub mod campaign;
 pub mod cli;
