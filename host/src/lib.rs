@@ -10,7 +10,7 @@
 //! | [`dump`] | trace dumps on disk: reading, damage summaries, assembling run dumps |
 //! | [`episode`] | per-robot episodes and run rewards from decoded dumps |
 //! | [`estimate`] | the paper's estimators of a modified machine's score |
-//! | [`mcap_export`] | a dump as an MCAP file for Foxglove |
+//! | `mcap_export` | a dump as an MCAP file for Foxglove (feature `mcap`, on by default) |
 //! | [`ope`] | the generic off-policy evaluation core |
 //! | [`report`] | figures (box plots, convergence, occupancy) drawn with plotters |
 //! | [`reproduce`] | the paper's two experiments end to end |
@@ -24,6 +24,7 @@ pub mod design;
 pub mod dump;
 pub mod episode;
 pub mod estimate;
+#[cfg(feature = "mcap")]
 pub mod mcap_export;
 pub mod ope;
 pub mod report;

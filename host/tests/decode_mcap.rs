@@ -1,6 +1,7 @@
 //! `pfsm decode --format mcap`: the file read back with the `mcap` crate holds every decoded record
 //! (steps on one channel per robot, events, the run record, headers as metadata), with timestamps
 //! at the control period; and the CSV output reads back with a CSV reader.
+#![cfg(feature = "mcap")]
 
 #[path = "cli_common/mod.rs"]
 mod cli_common;

@@ -6,7 +6,6 @@ use std::path::PathBuf;
 
 use crate::decoded::{device_name, fault_name, DecodedRecord};
 use crate::dump;
-use crate::mcap_export::write_mcap;
 use anyhow::{bail, Context, Result};
 use clap::{Args as ClapArgs, ValueEnum};
 use pfsm_shared::trace::{Decoder, Record};
@@ -57,11 +56,16 @@ pub fn run(args: Args) -> Result<i32> {
             "--format mcap writes a binary file: name it with -o FILE (e.g. -o {}.mcap)",
             args.dump.with_extension("").display()
         ),
+        #[cfg(not(feature = "mcap"))]
+        (Format::Mcap, Some(_)) => {
+            bail!("this pfsm was built without the `mcap` feature: rebuild with default features")
+        }
+        #[cfg(feature = "mcap")]
         (Format::Mcap, Some(path)) => {
             let file =
                 File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
             let mut out = BufWriter::new(file);
-            write_mcap(&mut decoder, &mut out)
+            crate::mcap_export::write_mcap(&mut decoder, &mut out)
                 .with_context(|| format!("cannot write {}", path.display()))?;
             out.flush()
                 .with_context(|| format!("cannot write {}", path.display()))?;

@@ -318,7 +318,9 @@ mod tests {
     #[test]
     fn range_quantiles_match_demsars_nemenyi_table() {
         // Demšar (2006), Table 5(a): q_0.05 / √2 for k = 2..10 classifiers.
-        let table = [1.960, 2.343, 2.569, 2.728, 2.850, 2.949, 3.031, 3.102, 3.164];
+        let table = [
+            1.960, 2.343, 2.569, 2.728, 2.850, 2.949, 3.031, 3.102, 3.164,
+        ];
         for (k, want) in (2..).zip(table) {
             let got = normal_range_quantile(0.05, k) / SQRT_2;
             assert!((got - want).abs() < 1e-3, "k = {k}: {got} vs {want}");
