@@ -1,12 +1,14 @@
 //! `pfsm values`: what the behaviour data say about each state of the machine that ran.
 
 use std::fmt::Write as _;
+use std::path::PathBuf;
 
 use anyhow::Result;
 use serde_json::{json, Value};
 
 use super::estimate::{data_json, load, rewards_json, write_data, write_rewards, DataArgs};
 use crate::estimate::{behaviour_values, prune, Evidence, Likelihood, Method};
+use crate::report::OccupancyPlot;
 
 /// Per state: episodes visiting it, time share, V_b and V_bp (the paper's Algorithm 1), how
 /// often each transition fired, and the estimated score of the machine without it.
@@ -18,6 +20,9 @@ pub struct ValuesArgs {
     /// right most often).
     #[arg(long, value_enum, default_value_t = Method::BEST)]
     pub estimator: Method,
+    /// Also draw each state's share of control steps into FILE (.svg or .png).
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
 }
 
 /// Runs `pfsm values`.
@@ -32,6 +37,11 @@ pub fn run(args: ValuesArgs) -> Result<i32> {
             .find(|r| r.state == state)
             .and_then(|r| r.score(args.estimator))
     };
+    if let Some(path) = &args.plot {
+        let states = data.machine.states();
+        let label = |s: u8| format!("S{s} {}", states[s as usize].behaviour.name());
+        OccupancyPlot::new(values.iter().map(|v| (label(v.state), v.time_share))).save(path)?;
+    }
     if args.data.json {
         let mut report = data_json(&data);
         report["rewards"] = rewards_json(&evidence.rewards);
