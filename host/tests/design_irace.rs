@@ -166,11 +166,17 @@ fn the_design_improves_over_iterations() {
             "seed {seed}: final elite {best_last}, first elite {best_first}"
         );
         // Later iterations sample around the elites: their candidates are better on average.
-        let last_iteration = result.iterations.last().unwrap().iteration;
+        // The last iterations together (at least 10 candidates): the very last one may sample a
+        // single candidate, too few to say anything.
+        let mut from = result.iterations.last().unwrap().iteration;
+        let count = |from: usize| result.candidates.iter().filter(|c| c.iteration >= from).count();
+        while from > 2 && count(from) < 10 {
+            from -= 1;
+        }
         let sampled_last: Vec<f64> = result
             .candidates
             .iter()
-            .filter(|c| c.iteration == last_iteration)
+            .filter(|c| c.iteration >= from)
             .map(|c| objective(&c.machine))
             .collect();
         let mean_last = sampled_last.iter().sum::<f64>() / sampled_last.len().max(1) as f64;

@@ -62,7 +62,7 @@ fn hundred_thousand_samples_are_valid_and_cover_the_grammar() {
     // Half uniform (the first iteration), half around elites whose models have been updated as
     // in later iterations (parameters the parent lacks, dependent destination domains).
     let parents: Vec<Configuration> = (0..20).map(|_| sample_uniform(&space, &mut rng)).collect();
-    let mut models: Vec<Model> = parents.iter().map(|_| Model::initial(&space)).collect();
+    let mut models: Vec<Model> = parents.iter().map(|p| Model::initial(&space, p)).collect();
     for _ in 0..50_000 {
         let c = sample_uniform(&space, &mut rng);
         check(&space, &c, &mut coverage);
@@ -134,7 +134,7 @@ fn malformed_configurations_are_reported() {
     assert_eq!(
         space.machine(&short),
         Err(SpaceError::WrongLength {
-            expected: 151,
+            expected: 199,
             found: 1
         })
     );

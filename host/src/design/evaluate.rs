@@ -1,10 +1,9 @@
 //! Evaluating machines: the evaluator the design process calls, and the parallel runner that
 //! gives the same results as a serial run.
 
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Mutex;
-
 use pfsm_shared::Machine;
+use rayon::prelude::*;
+use rayon::{ThreadPool, ThreadPoolBuilder};
 
 /// Runs a machine once and scores it (higher is better). The design process calls it from several
 /// threads at once when `jobs > 1`, so it must be `Sync`; it must depend only on its arguments
@@ -23,9 +22,6 @@ pub trait Evaluator: Sync {
     ) -> Result<f64, Self::Error>;
 }
 
-/// A job's result once some thread has run it.
-type Slot<E> = Option<Result<f64, <E as Evaluator>::Error>>;
-
 /// One run to make.
 pub(crate) struct Job<'a> {
     pub machine: &'a Machine,
@@ -33,38 +29,91 @@ pub(crate) struct Job<'a> {
     pub evaluation: u64,
 }
 
-/// Runs `jobs_list` on `jobs` threads (at least one) and returns the results in list order.
-/// Which thread runs which job does not matter: results are stored by position.
-pub(crate) fn run_all<E: Evaluator>(
-    evaluator: &E,
-    list: &[Job<'_>],
-    jobs: usize,
-) -> Vec<Result<f64, E::Error>> {
-    let workers = jobs.max(1).min(list.len());
-    if workers <= 1 {
-        return list
-            .iter()
-            .map(|j| evaluator.evaluate(j.machine, j.instance, j.evaluation))
-            .collect();
+/// Runs lists of jobs on a fixed number of threads (a rayon pool of its own, so a design's
+/// parallelism is what its settings say whatever else the process runs).
+pub(crate) struct Runner {
+    /// `None`: serial, on the caller's thread.
+    pool: Option<ThreadPool>,
+}
+
+impl Runner {
+    /// A runner with `jobs` threads (1 or 0: serial). Falls back to serial if the threads
+    /// cannot be started: the results are the same, only slower.
+    pub fn new(jobs: usize) -> Runner {
+        let pool = (jobs > 1)
+            .then(|| ThreadPoolBuilder::new().num_threads(jobs).build().ok())
+            .flatten();
+        Runner { pool }
     }
-    let next = AtomicUsize::new(0);
-    let results: Mutex<Vec<Slot<E>>> = Mutex::new((0..list.len()).map(|_| None).collect());
-    std::thread::scope(|scope| {
-        for _ in 0..workers {
-            scope.spawn(|| loop {
-                let i = next.fetch_add(1, Ordering::Relaxed);
-                let Some(job) = list.get(i) else {
-                    break;
-                };
-                let r = evaluator.evaluate(job.machine, job.instance, job.evaluation);
-                results.lock().unwrap_or_else(|e| e.into_inner())[i] = Some(r);
-            });
+
+    /// Runs `list` and returns the results in list order. Which thread runs which job does not
+    /// matter: rayon's indexed collect stores each result at its job's position.
+    pub fn run_all<E: Evaluator>(
+        &self,
+        evaluator: &E,
+        list: &[Job<'_>],
+    ) -> Vec<Result<f64, E::Error>> {
+        let one = |j: &Job<'_>| evaluator.evaluate(j.machine, j.instance, j.evaluation);
+        match &self.pool {
+            Some(pool) if list.len() > 1 => pool.install(|| {
+                list.par_iter()
+                    .with_max_len(1)
+                    .map(one)
+                    .collect::<Vec<_>>()
+            }),
+            _ => list.iter().map(one).collect(),
         }
-    });
-    results
-        .into_inner()
-        .unwrap_or_else(|e| e.into_inner())
-        .into_iter()
-        .map(|r| r.expect("every job was run"))
-        .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::convert::Infallible;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+
+    /// Scores a run by its seed and index, and counts the threads it ran on.
+    struct Seeded {
+        calls: AtomicUsize,
+    }
+
+    impl Evaluator for Seeded {
+        type Error = Infallible;
+        fn evaluate(&self, m: &Machine, instance: u64, evaluation: u64) -> Result<f64, Infallible> {
+            self.calls.fetch_add(1, Ordering::Relaxed);
+            Ok((instance % 97) as f64 + evaluation as f64 / 1000.0 + m.len() as f64)
+        }
+    }
+
+    #[test]
+    fn results_come_back_in_job_order_for_any_number_of_threads() {
+        let machine = pfsm_shared::parse("--nstates 1 --s0 1").unwrap();
+        let jobs: Vec<Job<'_>> = (0..500u64)
+            .map(|k| Job {
+                machine: &machine,
+                instance: k * 7919,
+                evaluation: k,
+            })
+            .collect();
+        let serial = Seeded {
+            calls: AtomicUsize::new(0),
+        };
+        let expected: Vec<f64> = Runner::new(1)
+            .run_all(&serial, &jobs)
+            .into_iter()
+            .map(|r| r.unwrap())
+            .collect();
+        for threads in [2, 3, 8] {
+            let e = Seeded {
+                calls: AtomicUsize::new(0),
+            };
+            let got: Vec<f64> = Runner::new(threads)
+                .run_all(&e, &jobs)
+                .into_iter()
+                .map(|r| r.unwrap())
+                .collect();
+            assert_eq!(got, expected, "{threads} threads");
+            assert_eq!(e.calls.load(Ordering::Relaxed), jobs.len());
+        }
+    }
 }

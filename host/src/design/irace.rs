@@ -33,7 +33,7 @@ use rand_core::{RngCore, SeedableRng};
 use rand_pcg::Pcg64;
 use serde::Serialize;
 
-use super::evaluate::{run_all, Evaluator, Job};
+use super::evaluate::{Evaluator, Job, Runner};
 use super::model::{sample_near, sample_uniform, similar, Model};
 use super::race::{race, RaceSettings, RaceStop};
 use super::random;
@@ -550,6 +550,7 @@ pub fn design<E: Evaluator>(
         max_experiments,
     };
 
+    let runner = Runner::new(settings.jobs);
     let mut rng = Pcg64::seed_from_u64(settings.seed);
     let mut seeds = Seeds::new(&settings.instances, settings.seed);
     let mut state = State {
@@ -620,7 +621,7 @@ pub fn design<E: Evaluator>(
                     Some(m) => m.clone(),
                     None => {
                         let parent = state.candidates[e].parent.expect("new elites have parents");
-                        models[&parent].clone()
+                        models[&parent].inherit(&state.candidates[e].configuration)
                     }
                 };
                 model.update(
@@ -715,7 +716,7 @@ pub fn design<E: Evaluator>(
                         evaluation: used + k as u64,
                     })
                     .collect();
-                let results = run_all(evaluator, &jobs, settings.jobs);
+                let results = runner.run_all(evaluator, &jobs);
                 let mut scores = Vec::with_capacity(which.len());
                 for (k, (&w, result)) in which.iter().zip(results).enumerate() {
                     let candidate = racing[w];
@@ -774,7 +775,10 @@ pub fn design<E: Evaluator>(
             }
         }
         if first {
-            models = elites.iter().map(|&e| (e, Model::initial(space))).collect();
+            models = elites
+                .iter()
+                .map(|&e| (e, Model::initial(space, &state.candidates[e].configuration)))
+                .collect();
         }
         let log = IterationLog {
             iteration: j,

@@ -1,6 +1,6 @@
 //! The Chocolate-6S search space as irace sees it: a list of conditional parameters (AutoMoDe's
-//! irace grammar), a configuration (the values of the active parameters), and the exact
-//! correspondence between configurations and machines.
+//! irace grammar, `grammar_generator.sh 6 4`), a configuration (the values of the active
+//! parameters), and the exact correspondence between configurations and machines.
 //!
 //! Parameters, in sampling order (every parameter's conditions refer only to earlier ones):
 //!
@@ -12,17 +12,20 @@
 //! | `ATT{i}` | real | 1..5 | S{i} = Attraction |
 //! | `REP{i}` | real | 1..5 | S{i} = Repulsion |
 //! | `NumConnections{i}` | integer | 1..max_transitions | S{i} active and NumStates > 1 |
-//! | `N{i}x{j}` | integer | 0..NumStates−2 | j < NumConnections{i} |
+//! | `N{i}x{j}` | integer | 0..NumStates−2 (dependent) | j < NumConnections{i} |
 //! | `C{i}x{j}` | categorical | 6 conditions | j < NumConnections{i} |
 //! | `P{i}x{j}` (β) | real | 0..1 | C{i}x{j} ∈ {black, grey, white floor, fixed probability} |
-//! | `B{i}x{j}` (ξ) | integer | 1..10 | C{i}x{j} ∈ {neighbours count, inverted} |
-//! | `W{i}x{j}` (η) | real | 0..20 | C{i}x{j} ∈ {neighbours count, inverted} |
+//! | `B{i}x{j}` (ξ) | integer | 1..10 | C{i}x{j} = neighbours count |
+//! | `W{i}x{j}` (η) | real | 0..20 | C{i}x{j} = neighbours count |
+//! | `BI{i}x{j}` (ξ) | integer | 1..10 | C{i}x{j} = inverted neighbours count |
+//! | `WI{i}x{j}` (η) | real | 0..20 | C{i}x{j} = inverted neighbours count |
 //!
-//! `N{i}x{j}` is the relative destination of AutoMoDe strings (skipping the own state); its
-//! domain depends on `NumStates`, which irace (from 3.0) expresses as a dependent domain. The
-//! model of that parameter (its initial spread) uses the widest domain, 0..max_states−2.
-//! β and ξ both print as `--p{i}x{j}` but are separate irace parameters because their types and
-//! ranges differ; at most one of them is active.
+//! 1 + 6·(5 + 4·7) = 199 parameters for Chocolate-6S, as in AutoMoDe's file: the two
+//! neighbour-count conditions keep separate parameters, so each has its own sampling model.
+//! `N{i}x{j}` is the relative destination of AutoMoDe strings (skipping the own state). Its domain
+//! depends on `NumStates` (irace ≥ 3 dependent domain, as AutoMoDe's `depend_config.txt`
+//! declares; the generator's literal `(0,3)` cannot reach a sixth state and names missing states
+//! in smaller machines). β, ξ and ξ-inverted all print as `--p{i}x{j}`; at most one is active.
 //! Real values are rounded to `digits` decimals (AutoMoDe's scenarios use 2), as irace does.
 
 use std::fmt;
@@ -63,6 +66,10 @@ pub enum ParamId {
     Xi { state: u8, transition: u8 },
     /// η of a neighbour-count condition.
     Eta { state: u8, transition: u8 },
+    /// ξ of an inverted neighbour-count condition.
+    InvertedXi { state: u8, transition: u8 },
+    /// η of an inverted neighbour-count condition.
+    InvertedEta { state: u8, transition: u8 },
 }
 
 impl fmt::Display for ParamId {
@@ -80,6 +87,8 @@ impl fmt::Display for ParamId {
             ParamId::Beta { state, transition } => write!(f, "P{state}x{transition}"),
             ParamId::Xi { state, transition } => write!(f, "B{state}x{transition}"),
             ParamId::Eta { state, transition } => write!(f, "W{state}x{transition}"),
+            ParamId::InvertedXi { state, transition } => write!(f, "BI{state}x{transition}"),
+            ParamId::InvertedEta { state, transition } => write!(f, "WI{state}x{transition}"),
         }
     }
 }
@@ -276,8 +285,12 @@ pub struct Space {
     block: usize,
 }
 
-/// Parameters of one transition: destination, condition, β, ξ, η.
-const PER_TRANSITION: usize = 5;
+/// Parameters of one transition: destination, condition, β, ξ, η, inverted ξ, inverted η.
+const PER_TRANSITION: usize = 7;
+
+/// Condition ids of the two neighbour-count conditions.
+const NEIGHBOURS: u8 = 3;
+const INVERTED_NEIGHBOURS: u8 = 4;
 
 impl Space {
     /// Builds the space for the given limits.
@@ -317,6 +330,8 @@ impl Space {
                         ParamId::Beta { state, transition },
                         ParamId::Xi { state, transition },
                         ParamId::Eta { state, transition },
+                        ParamId::InvertedXi { state, transition },
+                        ParamId::InvertedEta { state, transition },
                     ]);
                 }
             }
@@ -334,7 +349,7 @@ impl Space {
         self.config
     }
 
-    /// Number of parameters (irace's N_param; 151 for Chocolate-6S).
+    /// Number of parameters (irace's N_param; 199 for Chocolate-6S).
     pub fn len(&self) -> usize {
         self.params.len()
     }
@@ -365,6 +380,8 @@ impl Space {
             ParamId::Beta { state, transition } => transition_base(state, transition) + 2,
             ParamId::Xi { state, transition } => transition_base(state, transition) + 3,
             ParamId::Eta { state, transition } => transition_base(state, transition) + 4,
+            ParamId::InvertedXi { state, transition } => transition_base(state, transition) + 5,
+            ParamId::InvertedEta { state, transition } => transition_base(state, transition) + 6,
         };
         (self.params.get(index) == Some(&id)).then_some(index)
     }
@@ -373,9 +390,16 @@ impl Space {
         self.index(id).expect("parameter of this space")
     }
 
-    /// The widest domain of parameter `index` (the one the model's spread is relative to).
+    /// The widest domain of parameter `index`.
     pub fn domain(&self, index: usize) -> Domain {
         self.domain_of(self.params[index], self.config.max_states)
+    }
+
+    /// True if the domain of parameter `index` depends on earlier values (irace's dependent
+    /// domains: only the destination, through `NumStates`). irace keeps the spread of such a
+    /// parameter as a fraction of its actual domain.
+    pub fn is_dependent(&self, index: usize) -> bool {
+        matches!(self.params[index], ParamId::Destination { .. })
     }
 
     /// The domain of parameter `index` given the earlier values of `partial` (only the
@@ -418,8 +442,8 @@ impl Space {
                 levels: Condition::COUNT,
             },
             ParamId::Beta { .. } => real(BETA_RANGE),
-            ParamId::Xi { .. } => int(XI_RANGE),
-            ParamId::Eta { .. } => real(ETA_RANGE),
+            ParamId::Xi { .. } | ParamId::InvertedXi { .. } => int(XI_RANGE),
+            ParamId::Eta { .. } | ParamId::InvertedEta { .. } => real(ETA_RANGE),
         }
     }
 
@@ -447,8 +471,11 @@ impl Space {
             ParamId::Beta { state, transition } => value(ParamId::Condition { state, transition })
                 .is_some_and(|c| !Condition::id_takes_w(c as u8)),
             ParamId::Xi { state, transition } | ParamId::Eta { state, transition } => {
-                value(ParamId::Condition { state, transition })
-                    .is_some_and(|c| Condition::id_takes_w(c as u8))
+                value(ParamId::Condition { state, transition }) == Some(NEIGHBOURS as f64)
+            }
+            ParamId::InvertedXi { state, transition }
+            | ParamId::InvertedEta { state, transition } => {
+                value(ParamId::Condition { state, transition }) == Some(INVERTED_NEIGHBOURS as f64)
             }
         }
     }
@@ -522,11 +549,19 @@ impl Space {
                     state: s,
                     transition: t,
                 }))
+                .or(value(ParamId::InvertedXi {
+                    state: s,
+                    transition: t,
+                }))
                 .expect("checked");
                 let w = value(ParamId::Eta {
                     state: s,
                     transition: t,
                 })
+                .or(value(ParamId::InvertedEta {
+                    state: s,
+                    transition: t,
+                }))
                 .unwrap_or(0.0);
                 let destination = if relative < i { relative } else { relative + 1 };
                 let condition = Condition::from_id(c, p, w).expect("checked");
@@ -588,12 +623,16 @@ impl Space {
                     t.condition.id() as f64,
                 );
                 let p = t.condition.p().0;
-                match t.condition.w() {
-                    Some((w, _)) => {
+                match (t.condition.w(), t.condition.id()) {
+                    (Some((w, _)), NEIGHBOURS) => {
                         set(ParamId::Xi { state, transition }, p);
                         set(ParamId::Eta { state, transition }, w);
                     }
-                    None => set(ParamId::Beta { state, transition }, p),
+                    (Some((w, _)), _) => {
+                        set(ParamId::InvertedXi { state, transition }, p);
+                        set(ParamId::InvertedEta { state, transition }, w);
+                    }
+                    (None, _) => set(ParamId::Beta { state, transition }, p),
                 }
             }
         }
@@ -607,13 +646,45 @@ mod tests {
     use super::*;
 
     #[test]
-    fn chocolate_6s_has_151_parameters() {
+    fn chocolate_6s_has_automodes_199_parameters() {
         let space = Space::new(SpaceConfig::CHOCOLATE_6S).unwrap();
-        assert_eq!(space.len(), 151);
-        assert_eq!(Space::new(SpaceConfig::CHOCOLATE).unwrap().len(), 101);
+        assert_eq!(space.len(), 199);
+        assert_eq!(Space::new(SpaceConfig::CHOCOLATE).unwrap().len(), 133);
         for (i, &p) in space.params().iter().enumerate() {
             assert_eq!(space.index(p), Some(i), "{p}");
         }
+    }
+
+    #[test]
+    fn parameters_follow_the_grammar_generators_order() {
+        let space = Space::new(SpaceConfig::CHOCOLATE_6S).unwrap();
+        let names: Vec<String> = space.params()[..20].iter().map(|p| p.to_string()).collect();
+        let expected = "NumStates S0 RWM0 ATT0 REP0 NumConnections0 N0x0 C0x0 P0x0 B0x0 W0x0 \
+                        BI0x0 WI0x0 N0x1 C0x1 P0x1 B0x1 W0x1 BI0x1 WI0x1";
+        assert_eq!(names.join(" "), expected);
+        assert_eq!(space.params()[34].to_string(), "S1");
+        assert_eq!(space.params()[198].to_string(), "WI5x3");
+        let dependent: Vec<usize> = (0..space.len()).filter(|&i| space.is_dependent(i)).collect();
+        assert_eq!(dependent.len(), 24);
+    }
+
+    #[test]
+    fn inverted_neighbour_counts_have_their_own_parameters() {
+        let space = Space::new(SpaceConfig::CHOCOLATE_6S).unwrap();
+        let text = "--nstates 2 --s0 0 --rwm0 5 --n0 2 --n0x0 0 --c0x0 3 --p0x0 4 --w0x0 2.5 \
+                    --n0x1 0 --c0x1 4 --p0x1 7 --w0x1 11.25 --s1 1 --n1 1 --n1x0 0 --c1x0 5 --p1x0 0.3";
+        let m = pfsm_shared::parse(text).unwrap();
+        let c = space.configuration(&m).unwrap();
+        let at = |id| c.get(space.index(id).unwrap());
+        let (state, transition) = (0, 0);
+        assert_eq!(at(ParamId::Xi { state, transition }), Some(4.0));
+        assert_eq!(at(ParamId::Eta { state, transition }), Some(2.5));
+        assert_eq!(at(ParamId::InvertedXi { state, transition }), None);
+        let transition = 1;
+        assert_eq!(at(ParamId::InvertedXi { state, transition }), Some(7.0));
+        assert_eq!(at(ParamId::InvertedEta { state, transition }), Some(11.25));
+        assert_eq!(at(ParamId::Xi { state, transition }), None);
+        assert_eq!(space.machine(&c).unwrap(), m);
     }
 
     #[test]
