@@ -24,7 +24,9 @@ use std::io::Write as _;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-use pfsm_host::design::{design, DesignError, DesignSettings, Evaluator, Simulator, Space, SpaceConfig};
+use pfsm_host::design::{
+    design, DesignError, DesignSettings, Evaluator, Simulator, Space, SpaceConfig,
+};
 use pfsm_shared::Machine;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -75,7 +77,10 @@ fn options() -> Options {
         seeds: (1..=10).collect(),
         fresh: 30,
         jobs: std::thread::available_parallelism().map_or(1, usize::from),
-        out: PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../target/design-bench.jsonl")),
+        out: PathBuf::from(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../target/design-bench.jsonl"
+        )),
         throughput: None,
         summarise: Vec::new(),
     };
@@ -311,7 +316,11 @@ fn summarise(paths: &[PathBuf]) {
     for path in paths {
         let text = std::fs::read_to_string(path)
             .unwrap_or_else(|e| usage(&format!("{}: {e}", path.display())));
-        for (n, line) in text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty()) {
+        for (n, line) in text
+            .lines()
+            .enumerate()
+            .filter(|(_, l)| !l.trim().is_empty())
+        {
             let r: Record = serde_json::from_str(line)
                 .unwrap_or_else(|e| usage(&format!("{}:{}: {e}", path.display(), n + 1)));
             // A seed measured twice keeps its last measurement.
@@ -322,7 +331,11 @@ fn summarise(paths: &[PathBuf]) {
     println!("|---|---|---|---|---|---|---|---|");
     for (budget, records) in &by_budget {
         let means: Vec<f64> = records.values().map(|r| r.fresh_mean).collect();
-        let canonical = records.values().map(|r| r.canonical_fresh_mean).sum::<f64>() / means.len() as f64;
+        let canonical = records
+            .values()
+            .map(|r| r.canonical_fresh_mean)
+            .sum::<f64>()
+            / means.len() as f64;
         let min = means.iter().cloned().fold(f64::INFINITY, f64::min);
         let max = means.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
         let wall = records.values().map(|r| r.wall_seconds).sum::<f64>() / means.len() as f64;

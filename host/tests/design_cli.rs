@@ -103,6 +103,17 @@ fn design_writes_its_result_and_dumps() {
         }
     }
     assert_eq!(dumps, used);
+    // The disk the dumps take, as the report states it.
+    let mut bytes = 0;
+    for c in std::fs::read_dir(dir.join("machines")).unwrap() {
+        for f in std::fs::read_dir(c.unwrap().path()).unwrap() {
+            let f = f.unwrap().path();
+            if f.extension().is_some_and(|e| e == "bin") {
+                bytes += std::fs::metadata(f).unwrap().len();
+            }
+        }
+    }
+    assert_eq!(doc["dump_bytes"].as_u64(), Some(bytes));
 
     // Serial and without dumps: the same design.
     let quiet = scratch("quiet");
@@ -112,6 +123,14 @@ fn design_writes_its_result_and_dumps() {
     assert_eq!(code, 0, "{stderr}");
     assert!(stdout.contains("final elites, best first"), "{stdout}");
     assert!(stdout.contains(listed[0]), "{stdout}");
+    assert!(stdout.contains("(no dumps)"), "{stdout}");
+    // Progress on stderr (not a terminal): a line per iteration with the time left.
+    assert!(
+        stderr
+            .lines()
+            .any(|l| l.starts_with("iteration 1:") && l.contains("eta")),
+        "{stderr}"
+    );
     for f in ["elites.txt", "iterations.jsonl", "candidates.csv"] {
         assert_eq!(
             std::fs::read(dir.join(f)).unwrap(),

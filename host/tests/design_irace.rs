@@ -169,7 +169,13 @@ fn the_design_improves_over_iterations() {
         // The last iterations together (at least 10 candidates): the very last one may sample a
         // single candidate, too few to say anything.
         let mut from = result.iterations.last().unwrap().iteration;
-        let count = |from: usize| result.candidates.iter().filter(|c| c.iteration >= from).count();
+        let count = |from: usize| {
+            result
+                .candidates
+                .iter()
+                .filter(|c| c.iteration >= from)
+                .count()
+        };
         while from > 2 && count(from) < 10 {
             from -= 1;
         }

@@ -124,6 +124,7 @@ pub fn run(args: DesignArgs) -> Result<i32> {
         .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     let started = Instant::now();
+    let mut used = 0u64;
     let result = design(&space, &simulator, &settings, |p| match p {
         Progress::IterationStarted {
             iteration,
@@ -134,12 +135,15 @@ pub fn run(args: DesignArgs) -> Result<i32> {
             evaluations_used, ..
         } => bar.set_position(evaluations_used),
         Progress::IterationFinished(log) => {
+            used += log.evaluations;
             let line = format!(
-                "iteration {}: {} evaluations, best c{:06} mean {:.3}",
+                "iteration {}: {} evaluations ({used} of {}), best c{:06} mean {:.3}, {}",
                 log.iteration,
                 log.evaluations,
+                args.budget,
                 log.elites.first().copied().unwrap_or_default(),
                 log.mean_scores.first().copied().unwrap_or(f64::NAN),
+                timing(started.elapsed().as_secs_f64(), used, args.budget),
             );
             if bar.is_hidden() {
                 eprintln!("{line}");
@@ -160,15 +164,17 @@ pub fn run(args: DesignArgs) -> Result<i32> {
         dumps: !args.no_dumps,
     };
     output::write(&args.out, &result, &info)?;
+    let dump_bytes = simulator.dump_bytes();
 
     if args.json {
         let mut doc = output::summary(&result, &info);
         doc["iterations_log"] = output::iteration_log(&result).into();
         doc["out"] = serde_json::json!(args.out);
         doc["wall_seconds"] = seconds.into();
+        doc["dump_bytes"] = dump_bytes.into();
         println!("{}", serde_json::to_string_pretty(&doc)?);
     } else {
-        print!("{}", report(&result, &info, seconds, &args));
+        print!("{}", report(&result, &info, seconds, dump_bytes, &args));
     }
     Ok(0)
 }
@@ -184,7 +190,13 @@ fn stop_reason(stop: DesignStop) -> &'static str {
 }
 
 /// The human report: the iterations with their elites, the final elites, the files.
-fn report(result: &DesignResult, info: &DesignInfo<'_>, seconds: f64, args: &DesignArgs) -> String {
+fn report(
+    result: &DesignResult,
+    info: &DesignInfo<'_>,
+    seconds: f64,
+    dump_bytes: u64,
+    args: &DesignArgs,
+) -> String {
     let mut s = String::new();
     let m = &info.config.mission;
     let _ = writeln!(
@@ -247,8 +259,52 @@ fn report(result: &DesignResult, info: &DesignInfo<'_>, seconds: f64, args: &Des
         "{} candidates, {} runs{} in {}",
         result.candidates.len(),
         result.evaluations.len(),
-        if info.dumps { " (dumps kept)" } else { "" },
+        if info.dumps {
+            format!(
+                " (dumps kept: {:.1} MB, {:.1} kB per run)",
+                dump_bytes as f64 / 1e6,
+                dump_bytes as f64 / 1e3 / result.evaluations.len().max(1) as f64
+            )
+        } else {
+            " (no dumps)".to_string()
+        },
         args.out.display()
     );
     s
+}
+
+/// Elapsed time and the estimated time left, from the runs spent so far out of the budget (an
+/// upper estimate: a design may stop before spending all of it).
+fn timing(elapsed: f64, used: u64, budget: u64) -> String {
+    let left = if used == 0 {
+        f64::NAN
+    } else {
+        elapsed * budget.saturating_sub(used) as f64 / used as f64
+    };
+    format!("{} elapsed, eta {}", clock(elapsed), clock(left))
+}
+
+/// Seconds as `1h02m03s`, `2m03s` or `3s`.
+fn clock(seconds: f64) -> String {
+    if !seconds.is_finite() {
+        return "?".to_string();
+    }
+    let s = seconds.round() as u64;
+    match (s / 3600, s / 60 % 60, s % 60) {
+        (0, 0, sec) => format!("{sec}s"),
+        (0, min, sec) => format!("{min}m{sec:02}s"),
+        (h, min, sec) => format!("{h}h{min:02}m{sec:02}s"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn eta_follows_the_share_of_the_budget_spent() {
+        assert_eq!(timing(60.0, 1_000, 4_000), "1m00s elapsed, eta 3m00s");
+        assert_eq!(timing(0.0, 0, 4_000), "0s elapsed, eta ?");
+        assert_eq!(clock(3_723.0), "1h02m03s");
+    }
 }

@@ -55,12 +55,9 @@ impl Runner {
     ) -> Vec<Result<f64, E::Error>> {
         let one = |j: &Job<'_>| evaluator.evaluate(j.machine, j.instance, j.evaluation);
         match &self.pool {
-            Some(pool) if list.len() > 1 => pool.install(|| {
-                list.par_iter()
-                    .with_max_len(1)
-                    .map(one)
-                    .collect::<Vec<_>>()
-            }),
+            Some(pool) if list.len() > 1 => {
+                pool.install(|| list.par_iter().with_max_len(1).map(one).collect::<Vec<_>>())
+            }
             _ => list.iter().map(one).collect(),
         }
     }

@@ -241,7 +241,9 @@ fn normal_around<R: RngCore>(
             x.min(high)
         }
         Domain::Real { min, max } => space.round(random::truncated_normal(rng, mean, sd, min, max)),
-        Domain::Categorical { .. } => unreachable!("categorical parameters have categorical models"),
+        Domain::Categorical { .. } => {
+            unreachable!("categorical parameters have categorical models")
+        }
     }
 }
 
@@ -323,7 +325,12 @@ mod tests {
         let sd = model.spread(0).expect("NumStates is numeric");
         assert!((sd - 2.5 * (1.0f64 / 20.0).powf(1.0 / 199.0)).abs() < 1e-12);
         // A destination's spread is a fraction of its actual domain.
-        let n = space.index(ParamId::Destination { state: 0, transition: 0 }).unwrap();
+        let n = space
+            .index(ParamId::Destination {
+                state: 0,
+                transition: 0,
+            })
+            .unwrap();
         let sd = model.spread(n).unwrap();
         assert!((sd - 0.5 * (1.0f64 / 20.0).powf(1.0 / 199.0)).abs() < 1e-12);
     }
@@ -365,7 +372,11 @@ mod tests {
             *last = None;
         }
         let values: std::collections::BTreeSet<i64> = (0..200)
-            .map(|_| sample_near(&space, &elite, &orphan_model, &mut rng).get(rwm).unwrap() as i64)
+            .map(|_| {
+                sample_near(&space, &elite, &orphan_model, &mut rng)
+                    .get(rwm)
+                    .unwrap() as i64
+            })
             .collect();
         assert!(values.len() > 50, "{values:?}");
     }
@@ -373,7 +384,12 @@ mod tests {
     #[test]
     fn a_destination_spread_scales_with_the_childs_domain() {
         let space = space();
-        let n = space.index(ParamId::Destination { state: 0, transition: 0 }).unwrap();
+        let n = space
+            .index(ParamId::Destination {
+                state: 0,
+                transition: 0,
+            })
+            .unwrap();
         let parent = configuration(
             &space,
             "--nstates 6 --s0 1 --n0 1 --n0x0 2 --c0x0 5 --p0x0 0.5 --s1 1 --n1 1 --n1x0 0 \
@@ -398,7 +414,12 @@ mod tests {
     #[test]
     fn a_parent_value_outside_the_childs_domain_is_resampled_uniformly() {
         let space = space();
-        let n = space.index(ParamId::Destination { state: 0, transition: 0 }).unwrap();
+        let n = space
+            .index(ParamId::Destination {
+                state: 0,
+                transition: 0,
+            })
+            .unwrap();
         // A three-state child of a parent whose first transition went to relative state 3 (as
         // when the parent had more states): the value is outside 0..1.
         let mut values = configuration(

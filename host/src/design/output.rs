@@ -194,7 +194,48 @@ pub fn summary(result: &DesignResult, info: &DesignInfo<'_>) -> serde_json::Valu
 }
 
 fn write_file(path: &Path, text: &str) -> Result<(), OutputError> {
-    fs::write(path, text).map_err(io_error(path))
+    write_bytes(path, text.as_bytes())
+}
+
+fn write_bytes(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
+    fs::write(path, bytes).map_err(io_error(path))
+}
+
+/// Columns of `candidates.csv`.
+pub const CANDIDATES_HEADER: [&str; 7] = [
+    "candidate",
+    "iteration",
+    "parent",
+    "runs",
+    "mean_score",
+    "elite_rank",
+    "machine",
+];
+
+/// Columns of `evaluations.csv`.
+pub const EVALUATIONS_HEADER: [&str; 6] = [
+    "evaluation",
+    "candidate",
+    "iteration",
+    "seed",
+    "score",
+    "file",
+];
+
+/// A CSV table (RFC 4180: a field holding a comma, a quote or a line break is quoted, its
+/// quotes doubled), so any field reads back as written.
+pub fn csv_table(
+    header: &[&str],
+    rows: impl IntoIterator<Item = Vec<String>>,
+) -> Result<Vec<u8>, io::Error> {
+    let mut writer = csv::Writer::from_writer(Vec::new());
+    writer.write_record(header).map_err(io::Error::other)?;
+    for row in rows {
+        writer.write_record(&row).map_err(io::Error::other)?;
+    }
+    writer
+        .into_inner()
+        .map_err(|e| io::Error::other(e.to_string()))
 }
 
 /// Writes the design's files into `dir` and, if dumps were written, files them by candidate.
@@ -216,45 +257,57 @@ pub fn write(dir: &Path, result: &DesignResult, info: &DesignInfo<'_>) -> Result
     }
     write_file(&dir.join(ITERATIONS), &lines)?;
 
-    let mut candidates =
-        String::from("candidate,iteration,parent,runs,mean_score,elite_rank,machine\n");
-    for (i, c) in result.candidates.iter().enumerate() {
-        let scores: Vec<f64> = result.runs_of(i).map(|r| r.score).collect();
-        let mean = if scores.is_empty() {
+    // One pass over the runs: each candidate's count and sum (a scan per candidate would be
+    // quadratic in the budget).
+    let mut runs = vec![(0usize, 0.0f64); result.candidates.len()];
+    for r in &result.evaluations {
+        runs[r.candidate].0 += 1;
+        runs[r.candidate].1 += r.score;
+    }
+    let candidates = result.candidates.iter().enumerate().map(|(i, c)| {
+        let (count, sum) = runs[i];
+        let mean = if count == 0 {
             String::new()
         } else {
-            (scores.iter().sum::<f64>() / scores.len() as f64).to_string()
+            (sum / count as f64).to_string()
         };
         let rank = result
             .elites
             .iter()
             .position(|e| e.candidate == i)
             .map_or(String::new(), |r| (r + 1).to_string());
-        let parent = c.parent.map_or(String::new(), |p| p.to_string());
-        let _ = writeln!(
-            candidates,
-            "{i},{},{parent},{},{mean},{rank},\"{}\"",
-            c.iteration,
-            scores.len(),
-            c.machine
-        );
-    }
-    write_file(&dir.join(CANDIDATES), &candidates)?;
+        vec![
+            i.to_string(),
+            c.iteration.to_string(),
+            c.parent.map_or(String::new(), |p| p.to_string()),
+            count.to_string(),
+            mean,
+            rank,
+            c.machine.to_string(),
+        ]
+    });
+    let path = dir.join(CANDIDATES);
+    let text = csv_table(&CANDIDATES_HEADER, candidates).map_err(io_error(&path))?;
+    write_bytes(&path, &text)?;
 
-    let mut evaluations = String::from("evaluation,candidate,iteration,seed,score,file\n");
-    for r in &result.evaluations {
+    let evaluations = result.evaluations.iter().map(|r| {
         let file = if info.dumps {
             dump_path(r.candidate, r.evaluation)
         } else {
             String::new()
         };
-        let _ = writeln!(
-            evaluations,
-            "{},{},{},{},{},{file}",
-            r.evaluation, r.candidate, r.iteration, r.instance, r.score
-        );
-    }
-    write_file(&dir.join(EVALUATIONS), &evaluations)?;
+        vec![
+            r.evaluation.to_string(),
+            r.candidate.to_string(),
+            r.iteration.to_string(),
+            r.instance.to_string(),
+            r.score.to_string(),
+            file,
+        ]
+    });
+    let path = dir.join(EVALUATIONS);
+    let text = csv_table(&EVALUATIONS_HEADER, evaluations).map_err(io_error(&path))?;
+    write_bytes(&path, &text)?;
 
     for (i, c) in result.candidates.iter().enumerate() {
         let folder = dir.join(candidate_dir(i));
@@ -272,4 +325,39 @@ pub fn write(dir: &Path, result: &DesignResult, info: &DesignInfo<'_>) -> Result
         fs::remove_dir(&runs).map_err(io_error(&runs))?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn csv_fields_with_quotes_commas_and_line_breaks_read_back_as_written() {
+        let rows = vec![
+            vec!["plain".to_string(), "1.5".to_string(), String::new()],
+            vec![
+                "a, b".to_string(),
+                "say \"hi\"".to_string(),
+                "two\nlines\r\nthree".to_string(),
+            ],
+            vec![
+                "--nstates 1 --s0 1".to_string(),
+                "\"".to_string(),
+                ",".to_string(),
+            ],
+        ];
+        let bytes = csv_table(&["x", "y", "z"], rows.clone()).unwrap();
+        let text = String::from_utf8(bytes.clone()).unwrap();
+        assert!(
+            text.starts_with("x,y,z\nplain,1.5,\n\"a, b\",\"say \"\"hi\"\"\","),
+            "{text}"
+        );
+        let mut reader = csv::Reader::from_reader(bytes.as_slice());
+        assert_eq!(reader.headers().unwrap(), vec!["x", "y", "z"]);
+        let back: Vec<Vec<String>> = reader
+            .records()
+            .map(|r| r.unwrap().iter().map(str::to_string).collect())
+            .collect();
+        assert_eq!(back, rows);
+    }
 }

@@ -12,6 +12,8 @@ use std::fmt;
 use std::fs;
 use std::io;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
 
 use pfsm_shared::Machine;
 use sim_hal::{RunConfig, RunError};
@@ -63,12 +65,18 @@ pub struct Simulator {
     config: RunConfig,
     /// Where dumps go (`<dir>/runs/`), if they are kept.
     runs: Option<PathBuf>,
+    /// Bytes of dumps written so far (shared by clones, which write into the same folder).
+    written: Arc<AtomicU64>,
 }
 
 impl Simulator {
     /// Runs `config`'s mission and keeps only the scores.
     pub fn new(config: RunConfig) -> Simulator {
-        Simulator { config, runs: None }
+        Simulator {
+            config,
+            runs: None,
+            written: Arc::default(),
+        }
     }
 
     /// Runs `config`'s mission and writes each run's dump under `dir/runs/` (created here).
@@ -81,6 +89,7 @@ impl Simulator {
         Ok(Simulator {
             config,
             runs: Some(runs),
+            written: Arc::default(),
         })
     }
 
@@ -91,6 +100,11 @@ impl Simulator {
     /// True if dumps are written.
     pub fn keeps_dumps(&self) -> bool {
         self.runs.is_some()
+    }
+
+    /// Bytes of dumps written so far: the disk a design's dumps take.
+    pub fn dump_bytes(&self) -> u64 {
+        self.written.load(Ordering::Relaxed)
     }
 }
 
@@ -109,8 +123,9 @@ impl Evaluator for Simulator {
             sim_hal::run(machine, &self.config, run, instance).map_err(SimulatorError::Run)?;
         if let Some(dir) = &self.runs {
             let path = dir.join(run_file(evaluation));
-            fs::write(&path, outcome.dump())
-                .map_err(|source| SimulatorError::Write { path, source })?;
+            let dump = outcome.dump();
+            fs::write(&path, &dump).map_err(|source| SimulatorError::Write { path, source })?;
+            self.written.fetch_add(dump.len() as u64, Ordering::Relaxed);
         }
         Ok(outcome.score())
     }

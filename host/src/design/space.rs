@@ -664,7 +664,9 @@ mod tests {
         assert_eq!(names.join(" "), expected);
         assert_eq!(space.params()[34].to_string(), "S1");
         assert_eq!(space.params()[198].to_string(), "WI5x3");
-        let dependent: Vec<usize> = (0..space.len()).filter(|&i| space.is_dependent(i)).collect();
+        let dependent: Vec<usize> = (0..space.len())
+            .filter(|&i| space.is_dependent(i))
+            .collect();
         assert_eq!(dependent.len(), 24);
     }
 
