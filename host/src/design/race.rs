@@ -85,148 +85,213 @@ pub fn race<E>(
     tasks: Option<usize>,
     mut evaluate: impl FnMut(usize, &[usize]) -> Result<Vec<f64>, E>,
 ) -> Result<RaceOutcome, E> {
-    let alpha = 1.0 - settings.confidence;
-    let elitist = !prior.is_empty();
-    let mut costs: Vec<Vec<Option<f64>>> = prior
-        .into_iter()
-        .map(|row| row.into_iter().map(|s| s.map(|s| -s)).collect())
-        .collect();
-    for row in &mut costs {
-        row.resize(candidates, None);
-    }
-    let mut alive = vec![true; candidates];
-    // Countdown of earlier instances still to be replayed on which a candidate has a result.
-    let mut is_elite: Vec<usize> = (0..candidates)
-        .map(|c| costs.iter().filter(|row| row[c].is_some()).count())
-        .collect();
-    let mut used = 0u64;
-    let mut no_elimination = 0usize;
+    let mut r = Race::new(settings, candidates, prior);
     let mut stop = RaceStop::InstancesExhausted;
-
-    let all_elite_instances_evaluated = |costs: &[Vec<Option<f64>>], alive: &[bool]| {
-        !elitist
-            || costs
-                .iter()
-                .all(|row| row.iter().zip(alive).any(|(c, a)| *a && c.is_some()))
-    };
-
     let mut task = 0usize;
     while tasks.is_none_or(|n| task < n) {
-        let current = task + 1;
-        let which_alive: Vec<usize> = (0..candidates).filter(|&c| alive[c]).collect();
-        let any_elite = is_elite.iter().any(|&e| e > 0);
-        let which_exe: Vec<usize> = if any_elite {
-            which_alive
-                .iter()
-                .copied()
-                .filter(|&c| costs.get(task).is_none_or(|row| row[c].is_none()))
-                .collect()
-        } else {
-            which_alive.clone()
-        };
-        if any_elite && which_exe.is_empty() {
+        let (alive, run) = r.to_run(task);
+        if r.any_protected() && run.is_empty() {
             // Only elites with known results on this instance: nothing to run or test.
-            count_down(&mut is_elite, &[]);
+            count_down(&mut r.is_elite, &[]);
             task += 1;
             continue;
         }
-        let evaluated = all_elite_instances_evaluated(&costs, &alive);
-        if which_alive.len() <= settings.min_survival && evaluated {
-            stop = RaceStop::MinSurvivors;
+        if let Some(why) = r.stop_before(task, &alive, &run) {
+            stop = why;
             break;
         }
-        if current > settings.first_test
-            && (current - 1) % settings.each_test == 0
-            && used + (which_exe.len() * settings.each_test) as u64 > settings.max_experiments
-            && evaluated
-        {
-            stop = RaceStop::Budget;
-            break;
-        }
-        if elitist
-            && settings.elitist_limit != 0
-            && no_elimination >= settings.elitist_limit
-            && evaluated
-        {
-            stop = RaceStop::NoElimination;
-            break;
-        }
-        if used + which_exe.len() as u64 > settings.max_experiments {
-            stop = RaceStop::Budget;
-            break;
-        }
-
-        if costs.len() <= task {
-            costs.push(vec![None; candidates]);
-        }
-        let scores = evaluate(task, &which_exe)?;
-        for (&c, s) in which_exe.iter().zip(scores) {
-            costs[task][c] = Some(-s);
-        }
-        used += which_exe.len() as u64;
-        let elites_run: Vec<usize> = which_exe
-            .iter()
-            .copied()
-            .filter(|&c| is_elite[c] > 0)
-            .collect();
-        count_down(&mut is_elite, &elites_run);
-
-        if current >= settings.first_test
-            && current % settings.each_test == 0
-            && which_alive.len() > 1
-        {
-            let rows: Vec<Vec<f64>> = costs[..current]
-                .iter()
-                .map(|row| {
-                    which_alive
-                        .iter()
-                        .map(|&c| row[c].expect("alive candidates have every result so far"))
-                        .collect()
-                })
-                .collect();
-            let outcome = if which_alive.len() > 2 {
-                statistics::friedman(&rows, alpha)
-            } else {
-                let (a, b): (Vec<f64>, Vec<f64>) = rows.iter().map(|r| (r[0], r[1])).unzip();
-                statistics::wilcoxon(&a, &b, alpha)
-            };
-            for (&c, survives) in which_alive.iter().zip(outcome.survivors) {
-                alive[c] = survives;
-            }
-        }
-        if elitist {
-            for c in 0..candidates {
-                alive[c] |= is_elite[c] > 0;
-            }
-            if !is_elite.iter().any(|&e| e > 0)
-                && current > settings.first_test
-                && current % settings.each_test == 0
-            {
-                let now = alive.iter().filter(|&&a| a).count();
-                if now == which_alive.len() {
-                    no_elimination += 1;
-                } else {
-                    no_elimination = 0;
-                }
-            }
-        }
+        let scores = evaluate(task, &run)?;
+        r.record(task, &run, scores);
+        r.test(task, &alive);
+        r.protect_elites(task, &alive);
         task += 1;
     }
+    Ok(r.finish(stop))
+}
 
-    // Instances nobody was evaluated on (new ones the race never reached) are not results.
-    costs.retain(|row| row.iter().any(Option::is_some));
-    let ranking = overall_ranking(&costs, &alive);
-    let scores = costs
-        .into_iter()
-        .map(|row| row.into_iter().map(|c| c.map(|c| -c)).collect())
-        .collect();
-    Ok(RaceOutcome {
-        scores,
-        alive,
-        ranking,
-        evaluations: used,
-        stop,
-    })
+/// A race in progress: costs (−score) by task and candidate, who is alive, and irace's elitist
+/// bookkeeping.
+struct Race<'a> {
+    settings: &'a RaceSettings,
+    alpha: f64,
+    /// True if the race started with elites' results.
+    elitist: bool,
+    costs: Vec<Vec<Option<f64>>>,
+    alive: Vec<bool>,
+    /// Countdown of earlier instances still to be replayed on which a candidate has a result.
+    is_elite: Vec<usize>,
+    used: u64,
+    /// Consecutive tests without elimination once no elite is protected.
+    no_elimination: usize,
+}
+
+impl<'a> Race<'a> {
+    fn new(settings: &'a RaceSettings, candidates: usize, prior: Vec<Vec<Option<f64>>>) -> Self {
+        let elitist = !prior.is_empty();
+        let mut costs: Vec<Vec<Option<f64>>> = prior
+            .into_iter()
+            .map(|row| row.into_iter().map(|s| s.map(|s| -s)).collect())
+            .collect();
+        for row in &mut costs {
+            row.resize(candidates, None);
+        }
+        let is_elite = (0..candidates)
+            .map(|c| costs.iter().filter(|row| row[c].is_some()).count())
+            .collect();
+        Race {
+            settings,
+            alpha: 1.0 - settings.confidence,
+            elitist,
+            costs,
+            alive: vec![true; candidates],
+            is_elite,
+            used: 0,
+            no_elimination: 0,
+        }
+    }
+
+    fn any_protected(&self) -> bool {
+        self.is_elite.iter().any(|&e| e > 0)
+    }
+
+    /// The alive candidates, and those of them to run on `task` (while an elite is protected,
+    /// not those whose result on it is known).
+    fn to_run(&self, task: usize) -> (Vec<usize>, Vec<usize>) {
+        let alive: Vec<usize> = (0..self.alive.len()).filter(|&c| self.alive[c]).collect();
+        let run = if self.any_protected() {
+            alive
+                .iter()
+                .copied()
+                .filter(|&c| self.costs.get(task).is_none_or(|row| row[c].is_none()))
+                .collect()
+        } else {
+            alive.clone()
+        };
+        (alive, run)
+    }
+
+    /// True once every earlier instance has a result from some alive candidate (always true
+    /// in a race without elites).
+    fn elite_instances_evaluated(&self) -> bool {
+        !self.elitist
+            || self
+                .costs
+                .iter()
+                .all(|row| row.iter().zip(&self.alive).any(|(c, a)| *a && c.is_some()))
+    }
+
+    /// irace's stopping rules before running `task`, in irace's order, then this project's
+    /// never-exceed-the-budget rule.
+    fn stop_before(&self, task: usize, alive: &[usize], run: &[usize]) -> Option<RaceStop> {
+        let s = self.settings;
+        let current = task + 1;
+        let evaluated = self.elite_instances_evaluated();
+        if alive.len() <= s.min_survival && evaluated {
+            return Some(RaceStop::MinSurvivors);
+        }
+        if current > s.first_test
+            && (current - 1) % s.each_test == 0
+            && self.used + (run.len() * s.each_test) as u64 > s.max_experiments
+            && evaluated
+        {
+            return Some(RaceStop::Budget);
+        }
+        if self.elitist
+            && s.elitist_limit != 0
+            && self.no_elimination >= s.elitist_limit
+            && evaluated
+        {
+            return Some(RaceStop::NoElimination);
+        }
+        if self.used + run.len() as u64 > s.max_experiments {
+            return Some(RaceStop::Budget);
+        }
+        None
+    }
+
+    /// Stores the scores of `run` on `task` and counts down the protection of elites not run.
+    fn record(&mut self, task: usize, run: &[usize], scores: Vec<f64>) {
+        if self.costs.len() <= task {
+            self.costs.push(vec![None; self.alive.len()]);
+        }
+        for (&c, s) in run.iter().zip(scores) {
+            self.costs[task][c] = Some(-s);
+        }
+        self.used += run.len() as u64;
+        let elites_run: Vec<usize> = run
+            .iter()
+            .copied()
+            .filter(|&c| self.is_elite[c] > 0)
+            .collect();
+        count_down(&mut self.is_elite, &elites_run);
+    }
+
+    /// The elimination test after `task`, when one is due: Friedman and Conover with three or
+    /// more alive, Wilcoxon with two.
+    fn test(&mut self, task: usize, alive: &[usize]) {
+        let s = self.settings;
+        let current = task + 1;
+        if current < s.first_test || current % s.each_test != 0 || alive.len() <= 1 {
+            return;
+        }
+        let rows: Vec<Vec<f64>> = self.costs[..current]
+            .iter()
+            .map(|row| {
+                alive
+                    .iter()
+                    .map(|&c| row[c].expect("alive candidates have every result so far"))
+                    .collect()
+            })
+            .collect();
+        let outcome = if alive.len() > 2 {
+            statistics::friedman(&rows, self.alpha)
+        } else {
+            let (a, b): (Vec<f64>, Vec<f64>) = rows.iter().map(|r| (r[0], r[1])).unzip();
+            statistics::wilcoxon(&a, &b, self.alpha)
+        };
+        for (&c, survives) in alive.iter().zip(outcome.survivors) {
+            self.alive[c] = survives;
+        }
+    }
+
+    /// Elitist racing: protected elites stay alive; once none is protected, tests without
+    /// elimination are counted.
+    fn protect_elites(&mut self, task: usize, alive_before: &[usize]) {
+        if !self.elitist {
+            return;
+        }
+        for (a, &e) in self.alive.iter_mut().zip(&self.is_elite) {
+            *a |= e > 0;
+        }
+        let s = self.settings;
+        let current = task + 1;
+        if !self.any_protected() && current > s.first_test && current % s.each_test == 0 {
+            let now = self.alive.iter().filter(|&&a| a).count();
+            if now == alive_before.len() {
+                self.no_elimination += 1;
+            } else {
+                self.no_elimination = 0;
+            }
+        }
+    }
+
+    fn finish(mut self, stop: RaceStop) -> RaceOutcome {
+        // Instances nobody was evaluated on (new ones the race never reached) are not results.
+        self.costs.retain(|row| row.iter().any(Option::is_some));
+        let ranking = overall_ranking(&self.costs, &self.alive);
+        let scores = self
+            .costs
+            .into_iter()
+            .map(|row| row.into_iter().map(|c| c.map(|c| -c)).collect())
+            .collect();
+        RaceOutcome {
+            scores,
+            alive: self.alive,
+            ranking,
+            evaluations: self.used,
+            stop,
+        }
+    }
 }
 
 /// irace's `update.is.elite`: every protected candidate not run on this task used up one of its
