@@ -126,12 +126,14 @@ fn budget_accounting_is_exact() {
 }
 
 #[test]
-fn same_seed_same_design_with_one_or_two_jobs() {
+fn same_seed_same_design_for_any_number_of_jobs() {
     let mut settings = DesignSettings::new(2_500, 11);
     let serial = design(&space(), &Synthetic::new(), &settings, |_| {}).unwrap();
-    settings.jobs = 2;
-    let parallel = design(&space(), &Synthetic::new(), &settings, |_| {}).unwrap();
-    assert_eq!(serial, parallel);
+    for jobs in [2, 3, 8] {
+        settings.jobs = jobs;
+        let parallel = design(&space(), &Synthetic::new(), &settings, |_| {}).unwrap();
+        assert_eq!(serial, parallel, "{jobs} jobs");
+    }
     settings.seed = 12;
     let other = design(&space(), &Synthetic::new(), &settings, |_| {}).unwrap();
     assert_ne!(serial.candidates, other.candidates);
