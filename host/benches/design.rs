@@ -22,6 +22,7 @@ use std::fmt;
 use std::fs::OpenOptions;
 use std::io::Write as _;
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 use pfsm_host::design::{
@@ -243,6 +244,8 @@ fn run_designs(o: &Options, space: &Space, simulator: &Simulator) {
 struct Timed<'a> {
     simulator: &'a Simulator,
     until: Instant,
+    /// Runs completed (a race step of 1,024 runs may not finish in the time).
+    done: AtomicU64,
 }
 
 #[derive(Debug)]
@@ -263,10 +266,12 @@ impl Evaluator for Timed<'_> {
         if Instant::now() >= self.until {
             return Err(TimeUp);
         }
-        Ok(self
+        let score = self
             .simulator
             .evaluate(machine, instance, evaluation)
-            .unwrap_or_else(|e| panic!("evaluation {evaluation}: {e}")))
+            .unwrap_or_else(|e| panic!("evaluation {evaluation}: {e}"));
+        self.done.fetch_add(1, Ordering::Relaxed);
+        Ok(score)
     }
 }
 
@@ -279,23 +284,16 @@ fn throughput(o: &Options, space: &Space, simulator: &Simulator, seconds: f64) {
     let timed = Timed {
         simulator,
         until: start + Duration::from_secs_f64(seconds),
+        done: AtomicU64::new(0),
     };
-    let mut used = 0;
-    let outcome = design(space, &timed, &settings, |p| {
-        if let pfsm_host::design::Progress::Evaluated {
-            evaluations_used, ..
-        } = p
-        {
-            used = evaluations_used;
-        }
-    });
+    let outcome = design(space, &timed, &settings, |_| {});
     let wall = start.elapsed().as_secs_f64();
     let cpu = cpu.zip(cpu_seconds()).map(|(a, b)| b - a);
-    match outcome {
-        Err(DesignError::Evaluation { .. }) => {}
-        Ok(r) => used = r.evaluations_used,
+    let used = match outcome {
+        Err(DesignError::Evaluation { .. }) => timed.done.load(Ordering::Relaxed),
+        Ok(r) => r.evaluations_used,
         Err(e) => panic!("{e}"),
-    }
+    };
     let rate = used as f64 / wall;
     println!(
         "budget {budget}, seed {}, {} jobs: {used} runs in {wall:.1} s wall{} = {rate:.1} runs/s; \
