@@ -126,12 +126,14 @@ fn budget_accounting_is_exact() {
 }
 
 #[test]
-fn same_seed_same_design_with_one_or_two_jobs() {
+fn same_seed_same_design_for_any_number_of_jobs() {
     let mut settings = DesignSettings::new(2_500, 11);
     let serial = design(&space(), &Synthetic::new(), &settings, |_| {}).unwrap();
-    settings.jobs = 2;
-    let parallel = design(&space(), &Synthetic::new(), &settings, |_| {}).unwrap();
-    assert_eq!(serial, parallel);
+    for jobs in [2, 3, 8] {
+        settings.jobs = jobs;
+        let parallel = design(&space(), &Synthetic::new(), &settings, |_| {}).unwrap();
+        assert_eq!(serial, parallel, "{jobs} jobs");
+    }
     settings.seed = 12;
     let other = design(&space(), &Synthetic::new(), &settings, |_| {}).unwrap();
     assert_ne!(serial.candidates, other.candidates);
@@ -166,11 +168,23 @@ fn the_design_improves_over_iterations() {
             "seed {seed}: final elite {best_last}, first elite {best_first}"
         );
         // Later iterations sample around the elites: their candidates are better on average.
-        let last_iteration = result.iterations.last().unwrap().iteration;
+        // The last iterations together (at least 10 candidates): the very last one may sample a
+        // single candidate, too few to say anything.
+        let mut from = result.iterations.last().unwrap().iteration;
+        let count = |from: usize| {
+            result
+                .candidates
+                .iter()
+                .filter(|c| c.iteration >= from)
+                .count()
+        };
+        while from > 2 && count(from) < 10 {
+            from -= 1;
+        }
         let sampled_last: Vec<f64> = result
             .candidates
             .iter()
-            .filter(|c| c.iteration == last_iteration)
+            .filter(|c| c.iteration >= from)
             .map(|c| objective(&c.machine))
             .collect();
         let mean_last = sampled_last.iter().sum::<f64>() / sampled_last.len().max(1) as f64;
