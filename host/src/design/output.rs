@@ -5,6 +5,7 @@
 //! OUT/elites.txt                the final elites as AutoMoDe strings, best first
 //! OUT/iterations.jsonl          one line per iteration: budget, evaluations, elites and means
 //! OUT/candidates.csv            every candidate: iteration, parent, runs, mean score, machine
+//! OUT/convergence.svg           the best elite's mean score per iteration
 //! OUT/evaluations.csv           every run: evaluation, candidate, iteration, seed, score, file
 //! OUT/machines/c000123/machine.txt         candidate 123's machine
 //! OUT/machines/c000123/run-000456.bin      the dump of evaluation 456 (a run of candidate 123)
@@ -29,6 +30,8 @@ pub const DESIGN_JSON: &str = "design.json";
 pub const ELITES: &str = "elites.txt";
 pub const ITERATIONS: &str = "iterations.jsonl";
 pub const CANDIDATES: &str = "candidates.csv";
+/// The best elite's mean score per iteration, drawn.
+pub const CONVERGENCE: &str = "convergence.svg";
 pub const EVALUATIONS: &str = "evaluations.csv";
 pub const MACHINES_DIR: &str = "machines";
 pub const MACHINE_FILE: &str = "machine.txt";
@@ -256,6 +259,28 @@ pub fn write(dir: &Path, result: &DesignResult, info: &DesignInfo<'_>) -> Result
         let _ = writeln!(lines, "{entry}");
     }
     write_file(&dir.join(ITERATIONS), &lines)?;
+
+    // The best elite's mean score after each iteration.
+    let points: Vec<(u32, f64)> = result
+        .iterations
+        .iter()
+        .enumerate()
+        .filter_map(|(i, it)| {
+            let best = it
+                .mean_scores
+                .iter()
+                .copied()
+                .fold(f64::NEG_INFINITY, f64::max);
+            best.is_finite().then_some((i as u32 + 1, best))
+        })
+        .collect();
+    let svg = crate::report::convergence_plot(&points)
+        .to_svg()
+        .map_err(|e| OutputError::Io {
+            path: dir.join(CONVERGENCE),
+            source: io::Error::other(e.to_string()),
+        })?;
+    write_file(&dir.join(CONVERGENCE), &svg)?;
 
     // One pass over the runs: each candidate's count and sum (a scan per candidate would be
     // quadratic in the budget).

@@ -20,6 +20,7 @@ use super::experiment::{normalized_squared_error, Estimated, Estimator, Screenin
 use super::modifications::{Kind, Modified};
 use super::subjects::Subject;
 use crate::campaign::{summarise, Summary};
+use crate::csv_text::CsvText;
 use crate::report::{BoxPlot, Group, Panel};
 use crate::stats::{friedman, spearman};
 
@@ -599,69 +600,82 @@ impl Report {
     }
 
     fn cases_csv(&self) -> String {
-        let mut s =
-            String::from("subject,experiment,modification,kept,screening_p,truth_mean,truth_sd");
+        let mut header: Vec<String> = [
+            "subject",
+            "experiment",
+            "modification",
+            "kept",
+            "screening_p",
+            "truth_mean",
+            "truth_sd",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
         for e in Estimator::ALL {
-            let _ = write!(s, ",{0},{0}_error,{0}_ess,{0}_lo,{0}_hi", e.name());
+            for suffix in ["", "_error", "_ess", "_lo", "_hi"] {
+                header.push(format!("{}{suffix}", e.name()));
+            }
         }
-        s.push_str(",machine\n");
+        header.push("machine".into());
+        let mut csv = CsvText::new(&header);
+        let text = |x: Option<f64>| x.map(|v| v.to_string()).unwrap_or_default();
         for c in &self.cases {
             let m = &c.modified;
             let (kept, p) = match &c.screening {
-                Some(sc) => (
-                    sc.kept.to_string(),
-                    sc.p_value.map(|p| p.to_string()).unwrap_or_default(),
-                ),
+                Some(sc) => (sc.kept.to_string(), text(sc.p_value)),
                 None => (String::new(), String::new()),
             };
-            let _ = write!(
-                s,
-                "{},{},\"{}\",{kept},{p},{},{}",
-                m.subject,
-                m.kind.name(),
-                m.label,
-                c.truth.map(|t| t.mean.to_string()).unwrap_or_default(),
-                c.truth.map(|t| t.sd.to_string()).unwrap_or_default()
-            );
+            let mut row = vec![
+                m.subject.to_string(),
+                m.kind.name().to_string(),
+                m.label.clone(),
+                kept,
+                p,
+                text(c.truth.map(|t| t.mean)),
+                text(c.truth.map(|t| t.sd)),
+            ];
             for (est, err) in c.estimates.iter().zip(&c.errors) {
-                let _ = write!(
-                    s,
-                    ",{},{},{},{},{}",
-                    est.score
-                        .as_ref()
-                        .map(|x| x.to_string())
-                        .unwrap_or_default(),
-                    err.map(|x| x.to_string()).unwrap_or_default(),
-                    est.effective_sample_size
-                        .map(|x| x.to_string())
-                        .unwrap_or_default(),
-                    est.interval.map(|i| i.0.to_string()).unwrap_or_default(),
-                    est.interval.map(|i| i.1.to_string()).unwrap_or_default()
-                );
+                row.push(text(est.score.as_ref().ok().copied()));
+                row.push(text(*err));
+                row.push(text(est.effective_sample_size));
+                row.push(text(est.interval.map(|i| i.0)));
+                row.push(text(est.interval.map(|i| i.1)));
             }
-            let _ = writeln!(s, ",\"{}\"", m.machine);
+            row.push(m.machine.to_string());
+            csv.row(&row);
         }
-        s
+        csv.into_string()
     }
 
     fn subjects_csv(&self) -> String {
-        let mut s =
-            String::from("subject,origin,runs,mean_score,active_states,time_share,machine\n");
-        for sub in &self.subjects {
+        let mut csv = CsvText::new([
+            "subject",
+            "origin",
+            "runs",
+            "mean_score",
+            "fresh_mean",
+            "active_states",
+            "time_share",
+            "machine",
+        ]);
+        for (i, sub) in self.subjects.iter().enumerate() {
             let share: Vec<String> = sub.time_share.iter().map(|x| format!("{x:.4}")).collect();
-            let _ = writeln!(
-                s,
-                "{},\"{}\",{},{},{},{},\"{}\"",
-                sub.index,
-                sub.origin,
-                sub.scores.len(),
-                sub.mean_score(),
-                sub.active_states,
+            csv.row([
+                sub.index.to_string(),
+                sub.origin.clone(),
+                sub.scores.len().to_string(),
+                sub.mean_score().to_string(),
+                self.subject_truths
+                    .get(i)
+                    .map(|t| t.mean.to_string())
+                    .unwrap_or_default(),
+                sub.active_states.to_string(),
                 share.join(" "),
-                sub.machine
-            );
+                sub.machine.to_string(),
+            ]);
         }
-        s
+        csv.into_string()
     }
 
     /// Writes every output into `dir`; returns the files written.
