@@ -139,9 +139,15 @@ fn prune_ranks_every_removal() {
     let (code, out, err) = pfsm(&["prune", d, "--json"]);
     assert_eq!(code, 0, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    // The default is the estimator the reproduction found right most often.
+    assert_eq!(v["estimator"], "model");
+    let (code, out, err) = pfsm(&["prune", d, "--json", "--estimator", "pwis-paper"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     let removals = v["removals"].as_array().unwrap();
     assert_eq!(removals.len(), 2);
-    // PWIS: removing S1 → 10/3, removing S0 → (A's GP from S1 = 1 over one episode) · 2 = 2.
+    // The paper's PWIS: removing S1 → 10/3, removing S0 → (A's GP from S1 = 1 over one
+    // episode) · 2 = 2.
     assert_eq!(removals[0]["removed_state"], 1);
     assert_eq!(removals[1]["removed_state"], 0);
     let (code, out, _) = pfsm(&["prune", d, "--estimator", "wis"]);

@@ -66,7 +66,7 @@ impl Method {
 
     /// The estimator `pfsm prune` and `pfsm values` use unless told otherwise: the one the
     /// reproduction found closest to the truth most often (docs/estimators.md).
-    pub const BEST: Method = Method::Wdr;
+    pub const BEST: Method = Method::Model;
 
     /// The name on the command line.
     pub fn name(self) -> &'static str {
