@@ -10,7 +10,8 @@
 //! depends on how many distinct (state, observation, action) keys the steps have, not on the
 //! physics behind them.
 //!
-//! Run with `cargo bench -p pfsm-host --bench estimate`.
+//! Run with `cargo bench -p pfsm-host --bench estimate` (`-- --no-bootstrap` for the point
+//! estimates alone).
 
 #[path = "../tests/estimate_common/mod.rs"]
 mod common;
@@ -20,6 +21,7 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 use pfsm_host::episode::DatasetBuilder;
+use pfsm_host::estimate::model::{Plan, Resolution};
 use pfsm_host::estimate::{
     estimate, evaluate, intervals, Evidence, IntervalSettings, Likelihood, Modification, Setting,
     Target,
@@ -216,11 +218,37 @@ fn per_target(name: &str, evidence: &Evidence, targets: &[Target]) {
         .iter()
         .map(|t| evaluate(evidence, t, Likelihood::Exact))
         .collect();
-    let boot = best(2, || {
+    // `-- --no-bootstrap` leaves the bootstrap out (to profile the point estimates alone).
+    let rounds = if std::env::args().any(|a| a == "--no-bootstrap") {
+        0
+    } else {
+        2
+    };
+    let boot = best(rounds, || {
         for (t, e) in targets.iter().zip(&estimations) {
             black_box(intervals(evidence, t, e, &settings).ok());
         }
     });
+    let all: Vec<usize> = (0..evidence.decisions.runs).collect();
+    let settled: Vec<String> = targets
+        .iter()
+        .map(|t| {
+            let resolution = Resolution::for_machines(&evidence.behaviour, &t.machine);
+            let model = evidence.observations.fit(&all, resolution);
+            match Plan::new(t, &model, &evidence.observations.executed) {
+                Ok(plan) => model
+                    .values(&plan, evidence.decisions.horizon, true)
+                    .settled_after()
+                    .to_string(),
+                Err(_) => "–".to_owned(),
+            }
+        })
+        .collect();
+    println!(
+        "{name}: the model's backward induction settles after {} of {} steps",
+        settled.join(", "),
+        evidence.decisions.horizon
+    );
     println!(
         "{name}: every estimator {:.3} ms per target (one core); bootstrap of them all, {} \
          resamples, {:.1} ms per target ({} threads)",

@@ -43,7 +43,7 @@ pub struct RunResult {
 }
 
 /// Score statistics of one machine.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct Summary {
     pub runs: usize,
     pub mean: f64,

@@ -192,7 +192,7 @@ fn the_model_propagates_its_chain_exactly() {
             let memory = sim_hal::RewardDetector::Deliveries.initial(ground);
             let x = (0, true, o, plan.context(0, memory));
             let brute = enumerate(&model, &plan, x, horizon - 1);
-            let backward = values.at(horizon)[plan.index(x.0, x.1, x.2, x.3)];
+            let backward = values.at(horizon).get(plan.index(x.0, x.1, x.2, x.3));
             assert!(
                 (brute - backward).abs() < 1e-12,
                 "{ground:?}: brute {brute} vs backward {backward}"

@@ -42,6 +42,10 @@ pub struct Args {
     /// Worker threads (0 = one per core).
     #[arg(long, default_value_t = 0)]
     pub jobs: usize,
+    /// Re-estimate the cases of the reproduction in this folder with today's estimators,
+    /// keeping its designs, screening and truth runs (no simulation); outputs go to --out.
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["quick", "fsms", "behaviour_runs", "design_runs", "design_budget", "machines", "truth_runs"])]
+    pub reanalyse: Option<PathBuf>,
 }
 
 /// Progress bars on stderr (hidden when stderr is not a terminal; notes are printed anyway).
@@ -81,6 +85,16 @@ impl Progress for Bars {
 
 pub fn run(args: Args) -> Result<i32> {
     let started = Instant::now();
+    if let Some(earlier) = &args.reanalyse {
+        let bars = Bars {
+            bar: Mutex::new(None),
+        };
+        let report = reproduce::reanalyse::reanalyse(earlier, &args.out, &bars)?;
+        if let Some(bar) = bars.bar.lock().expect("progress lock").take() {
+            bar.finish_and_clear();
+        }
+        return Ok(print_report(&report, &args.out, started));
+    }
     let mut s = if args.quick {
         Settings::quick(args.out, args.seed)
     } else {
@@ -110,12 +124,20 @@ pub fn run(args: Args) -> Result<i32> {
     if let Some(bar) = bars.bar.lock().expect("progress lock").take() {
         bar.finish_and_clear();
     }
+    Ok(print_report(&report, &s.out, started))
+}
+
+fn print_report(
+    report: &reproduce::results::Report,
+    out: &std::path::Path,
+    started: Instant,
+) -> i32 {
     print!("{}", report.tables());
     print!("{}", report.summary());
     println!(
         "Outputs in {}: summary.txt, tables.md, figure.svg, figure.png, cases.csv, machines.csv, results.json.",
-        s.out.display()
+        out.display()
     );
     println!("Total runtime: {:.1} s.", started.elapsed().as_secs_f64());
-    Ok(0)
+    0
 }

@@ -29,6 +29,13 @@ pub struct BehaviourTerms {
     pub scale: f64,
     /// The per-decision sums of the behaviour, with its own control variates.
     pub sums: DecisionSums,
+    /// The behaviour as the model follows it (the same for every refit: a plan depends on the
+    /// model's resolution and neighbour counts, which a resample does not change).
+    pub plan: Plan,
+    /// Episodes of each run.
+    pub episodes: Vec<f64>,
+    /// Whether every episode lasts the whole horizon (then a refit needs only V^horizon).
+    pub uniform: bool,
 }
 
 impl PartialEq for BehaviourTerms {
@@ -94,17 +101,17 @@ fn initial_values(
         let o = model.resolution.index(step.observation);
         let x = plan.index(plan.initial(), true, o, plan.context(step.age, step.memory));
         let tau = e.len.min(values.horizon);
-        per_run[e.run] += values.at(tau)[x];
+        per_run[e.run] += values.at(tau).get(x);
     }
     per_run
 }
 
-fn episodes_in(evidence: &Evidence, runs: &[usize]) -> f64 {
+fn episodes_per_run(evidence: &Evidence) -> Vec<f64> {
     let mut per_run = vec![0.0; evidence.decisions.runs];
     for e in &evidence.decisions.episodes {
         per_run[e.run] += 1.0;
     }
-    runs.iter().map(|&r| per_run[r]).sum()
+    per_run
 }
 
 fn uniform_lengths(evidence: &Evidence) -> bool {
@@ -125,7 +132,8 @@ pub(crate) fn behaviour_terms(
             let identity = Target::identity(&evidence.behaviour);
             let plan = Plan::new(&identity, &model, &evidence.observations.executed).ok()?;
             let values = model.values(&plan, evidence.decisions.horizon, true);
-            let n = episodes_in(evidence, &all);
+            let episodes = episodes_per_run(evidence);
+            let n: f64 = episodes.iter().sum();
             if n == 0.0 {
                 return None;
             }
@@ -148,6 +156,9 @@ pub(crate) fn behaviour_terms(
                 events,
                 scale,
                 sums,
+                plan,
+                episodes,
+                uniform: uniform_lengths(evidence),
             })
         })
         .as_ref()
@@ -202,7 +213,7 @@ pub fn beyond(evidence: &Evidence, target: &Target, p: &KeyProbabilities) -> Bey
     let model = &reference.model;
     let plan = Plan::new(target, model, &evidence.observations.executed);
     let all: Vec<usize> = (0..evidence.decisions.runs).collect();
-    let n = episodes_in(evidence, &all);
+    let n: f64 = reference.episodes.iter().sum();
     let (sums, model_estimate, plan) = match plan {
         Ok(plan) => {
             let values = model.values(&plan, evidence.decisions.horizon, true);
@@ -300,19 +311,17 @@ pub(crate) fn resampled(evidence: &Evidence, parts: &Parts, runs: &[usize]) -> D
     };
     if let Some(plan) = &parts.plan {
         let model = evidence.observations.fit(runs, parts.resolution);
-        let identity = Target::identity(&evidence.behaviour);
-        let keep = !uniform_lengths(evidence);
+        let keep = !reference.uniform;
         let horizon = evidence.decisions.horizon;
-        let values_b = Plan::new(&identity, &model, &evidence.observations.executed)
-            .ok()
-            .map(|p| (model.values(&p, horizon, keep), p));
+        let plan_b = &reference.plan;
+        let values_b = model.values(plan_b, horizon, keep);
         let values_t = model.values(plan, horizon, keep);
-        if let Some((values_b, plan_b)) = values_b {
+        {
             let per_run_t = initial_values(evidence, &model, plan, &values_t);
-            let per_run_b = initial_values(evidence, &model, &plan_b, &values_b);
+            let per_run_b = initial_values(evidence, &model, plan_b, &values_b);
             let vt: f64 = runs.iter().map(|&r| per_run_t[r]).sum();
             let vb: f64 = runs.iter().map(|&r| per_run_b[r]).sum();
-            let n = episodes_in(evidence, runs);
+            let n: f64 = runs.iter().map(|&r| reference.episodes[r]).sum();
             if n > 0.0 {
                 let (vt, vb) = (vt / n, vb / n);
                 out.model = Some(if vb > 0.0 {

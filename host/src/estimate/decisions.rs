@@ -19,9 +19,9 @@
 //! only where an estimate is not normalised (PDIS, DR), and an overflow there makes the
 //! estimate undefined rather than infinite.
 
-use pfsm_shared::{Action, Machine, Observation};
+use pfsm_shared::{Action, Machine, Observation, TransitionDistribution};
 
-use super::model::{ObservationModel, Plan, Values};
+use super::model::{Distributions, ObservationModel, Plan, Values};
 use super::target::Target;
 
 /// One logged step, as the per-decision estimators need it.
@@ -144,6 +144,7 @@ impl DecisionData {
         let target_state: Vec<Option<usize>> = (0..8u8)
             .map(|st| target.state_of(st).map(usize::from))
             .collect();
+        let mut distributions = control.map(|_| Distributions::new(machine));
         for e in &self.episodes {
             episodes[e.run] += 1.0;
             let row = e.run * horizon;
@@ -175,22 +176,38 @@ impl DecisionData {
                         if let Some(j) = j {
                             let o = c.model.resolution.index(step.observation);
                             let k = c.plan.context(step.age, step.memory);
-                            v = if step.entering || t == 0 {
-                                c.values.at(tau)[c.plan.index(j, true, o, k)]
+                            let logged = if after > 0.0 {
+                                destination(target, machine, step, j)
                             } else {
-                                c.model.state_value_at(
+                                None
+                            };
+                            if step.entering
+                                || t == 0
+                                || !c.model.resolution.lumps(step.observation)
+                            {
+                                v = c.values.at(tau).get(c.plan.index(
+                                    j,
+                                    step.entering || t == 0,
+                                    o,
+                                    k,
+                                ));
+                                q = logged.map_or(0.0, |to| {
+                                    c.model.action_value(c.plan, c.values, tau, (j, o, k), to)
+                                });
+                            } else {
+                                let d = distributions
+                                    .as_mut()
+                                    .map(|d| *d.get(j, step.observation))
+                                    .unwrap_or(TransitionDistribution::STAY);
+                                (v, q) = c.model.values_at(
                                     c.plan,
                                     c.values,
                                     machine,
+                                    &d,
                                     tau,
                                     (j, o, k),
-                                    step.observation,
-                                )
-                            };
-                            if after > 0.0 {
-                                q = destination(target, machine, step, j).map_or(0.0, |to| {
-                                    c.model.action_value(c.plan, c.values, tau, (j, o, k), to)
-                                });
+                                    logged,
+                                );
                             }
                             v *= c.scale;
                             q *= c.scale;

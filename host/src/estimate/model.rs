@@ -582,18 +582,23 @@ impl ObservationModel {
         o: usize,
         k: usize,
         to: (usize, bool),
-        next: &[f64],
+        next: Row<'_>,
     ) -> f64 {
         let mut sum = 0.0;
         for succ in self.successors(s, o, k) {
             let x = plan.index(to.0, to.1, succ.observation as usize, succ.context as usize);
-            sum += succ.probability * (succ.reward + next[x]);
+            sum += succ.probability * (succ.reward + next.get(x));
         }
         sum
     }
 
     /// V^τ for τ = 0..=horizon (V^0 = V^1 = 0: the last logged step has no next step to earn
-    /// in), as one vector per τ when `keep_all`, else only V^horizon.
+    /// in), every τ when `keep_all`, else only V^horizon.
+    ///
+    /// Once V^τ − V^{τ−1} stops changing (to [`SETTLED`]), every further step adds the same
+    /// increment: the induction stops there and V^τ for later τ is V^settled plus the increment
+    /// times the steps beyond. On the reproduction's machines the chains settle after a few
+    /// hundred of the 1,200 steps, which is most of the estimators' cost saved.
     pub fn values(&self, plan: &Plan, horizon: usize, keep_all: bool) -> Values {
         let op = self.operator(plan);
         let len = plan.len();
@@ -602,47 +607,48 @@ impl ObservationModel {
         let mut cur = vec![0.0; len];
         let mut step = vec![0.0; len];
         if keep_all {
-            all.reserve((horizon + 1) * len);
+            all.reserve((horizon.min(512) + 1) * len);
             all.extend_from_slice(&prev);
             if horizon >= 1 {
                 all.extend_from_slice(&prev);
             }
         }
         let mut tau = 1;
+        let mut settled = false;
         while tau < horizon {
             op.apply(&prev, &mut cur);
             tau += 1;
-            if !keep_all {
-                // Once V^τ − V^{τ−1} stops changing (to the last bit), every further step adds
-                // the same: the rest of the horizon is that increment times the steps left.
-                let mut settled = true;
-                let mut largest = 0.0f64;
-                for x in 0..len {
-                    let d = cur[x] - prev[x];
-                    largest = largest.max(d.abs());
-                    if (d - step[x]).abs() > SETTLED * largest.max(1e-300) {
-                        settled = false;
-                    }
-                    step[x] = d;
+            let mut same = true;
+            let mut largest = 0.0f64;
+            for x in 0..len {
+                let d = cur[x] - prev[x];
+                largest = largest.max(d.abs());
+                if (d - step[x]).abs() > SETTLED * largest.max(1e-300) {
+                    same = false;
                 }
-                if settled && tau > 2 {
-                    let left = (horizon - tau) as f64;
-                    for x in 0..len {
-                        cur[x] += left * step[x];
-                    }
-                    std::mem::swap(&mut prev, &mut cur);
-                    break;
-                }
+                step[x] = d;
             }
             std::mem::swap(&mut prev, &mut cur);
             if keep_all {
                 all.extend_from_slice(&prev);
             }
+            if same && tau > 2 {
+                settled = true;
+                break;
+            }
         }
+        let kept = tau.min(horizon);
+        if !settled {
+            step.iter_mut().for_each(|d| *d = 0.0);
+        }
+        let left = horizon.saturating_sub(kept) as f64;
+        let last: Vec<f64> = prev.iter().zip(&step).map(|(v, d)| v + left * d).collect();
         Values {
             len,
             horizon,
-            last: prev,
+            kept,
+            step,
+            last,
             all,
         }
     }
@@ -728,23 +734,84 @@ impl ObservationModel {
     ) -> f64 {
         let (j, o, k) = x;
         if !self.resolution.lumps(observed) {
-            return values.at(tau)[plan.index(j, false, o, k)];
+            return values.at(tau).get(plan.index(j, false, o, k));
         }
-        let state = &machine.states()[j];
-        let d = TransitionDistribution::of_state(state, observed, false);
-        let mut v = d.stay * self.action_value(plan, values, tau, x, (j, false));
-        for (t, &p) in state.transitions.iter().zip(d.takes()) {
-            if p > 0.0 {
-                v += p * self.action_value(plan, values, tau, x, (t.destination as usize, true));
+        let d = TransitionDistribution::of_state(&machine.states()[j], observed, false);
+        self.values_at(plan, values, machine, &d, tau, x, None).0
+    }
+
+    /// V^τ(x) and Q^τ(x, a) of a non-entering x with the action distribution `d` of the exact
+    /// observation, and the logged action leading to `logged` (Q = 0 without one): each Q is
+    /// computed once and serves both.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    pub fn values_at(
+        &self,
+        plan: &Plan,
+        values: &Values,
+        machine: &Machine,
+        d: &TransitionDistribution,
+        tau: usize,
+        x: (usize, usize, usize),
+        logged: Option<(usize, bool)>,
+    ) -> (f64, f64) {
+        let j = x.0;
+        let mut q = 0.0;
+        let mut v = 0.0;
+        let mut found = logged.is_none();
+        let stay = self.action_value(plan, values, tau, x, (j, false));
+        v += d.stay * stay;
+        if logged == Some((j, false)) {
+            q = stay;
+            found = true;
+        }
+        for (t, &p) in machine.states()[j].transitions.iter().zip(d.takes()) {
+            let to = (t.destination as usize, true);
+            if p > 0.0 || (!found && logged == Some(to)) {
+                let value = self.action_value(plan, values, tau, x, to);
+                v += p * value;
+                if !found && logged == Some(to) {
+                    q = value;
+                    found = true;
+                }
             }
         }
-        v
+        if !found {
+            if let Some(to) = logged {
+                q = self.action_value(plan, values, tau, x, to);
+            }
+        }
+        (v, q)
     }
 }
 
-/// Relative change of the per-step increment below which the backward induction has settled
-/// (only where every V^τ is not kept: the bootstrap's refits). At 10⁻¹⁰ the extrapolated rest
-/// of a 1,200-step horizon is off by less than 10⁻⁷ of the value.
+/// The action distributions of a machine's states at exact observations, computed once each:
+/// the per-step control variates meet the same few (state, floor, neighbour count) many times.
+pub struct Distributions<'a> {
+    machine: &'a Machine,
+    table: Vec<Option<TransitionDistribution>>,
+}
+
+impl<'a> Distributions<'a> {
+    pub fn new(machine: &'a Machine) -> Self {
+        Distributions {
+            machine,
+            table: vec![None; machine.len() * 3 * 256],
+        }
+    }
+
+    /// The non-entering distribution of state `j` at `o`.
+    #[inline]
+    pub fn get(&mut self, j: usize, o: Observation) -> &TransitionDistribution {
+        let i = (j * 3 + o.ground as usize) * 256 + o.neighbours as usize;
+        let machine = self.machine;
+        self.table[i]
+            .get_or_insert_with(|| TransitionDistribution::of_state(&machine.states()[j], o, false))
+    }
+}
+
+/// Relative change of the per-step increment below which the backward induction has settled.
+/// At 10⁻¹⁰ the extrapolated rest of a 1,200-step horizon is off by less than 10⁻⁷ of the value.
 const SETTLED: f64 = 1e-10;
 
 /// A sparse affine map x ↦ c + M x.
@@ -774,21 +841,55 @@ impl Operator {
 pub struct Values {
     len: usize,
     pub horizon: usize,
+    /// The last τ the induction computed; beyond it V^τ = V^kept + (τ − kept)·step.
+    kept: usize,
+    /// The settled per-step increment (0 where the induction ran to the horizon).
+    step: Vec<f64>,
     /// V^horizon.
     pub last: Vec<f64>,
-    /// V^0 … V^horizon, when kept.
+    /// V^0 … V^kept, when kept.
     all: Vec<f64>,
 }
 
-impl Values {
-    /// V^τ (τ ≤ horizon; only with every τ kept, or τ = horizon).
+/// V^τ of one τ, read lazily: V^kept + extra·step.
+#[derive(Clone, Copy)]
+pub struct Row<'a> {
+    base: &'a [f64],
+    step: &'a [f64],
+    extra: f64,
+}
+
+impl Row<'_> {
+    /// V^τ(x).
     #[inline]
-    pub fn at(&self, tau: usize) -> &[f64] {
+    pub fn get(&self, x: usize) -> f64 {
+        self.base[x] + self.extra * self.step[x]
+    }
+}
+
+impl Values {
+    /// The steps the backward induction ran before its increment settled (the horizon if it
+    /// never did).
+    pub fn settled_after(&self) -> usize {
+        self.kept
+    }
+
+    /// V^τ (τ ≤ horizon; only τ = horizon where every τ was not kept).
+    #[inline]
+    pub fn at(&self, tau: usize) -> Row<'_> {
         if self.all.is_empty() {
             debug_assert_eq!(tau, self.horizon);
-            &self.last
-        } else {
-            &self.all[tau * self.len..(tau + 1) * self.len]
+            return Row {
+                base: &self.last,
+                step: &self.step,
+                extra: 0.0,
+            };
+        }
+        let t = tau.min(self.kept);
+        Row {
+            base: &self.all[t * self.len..(t + 1) * self.len],
+            step: &self.step,
+            extra: (tau - t) as f64,
         }
     }
 }

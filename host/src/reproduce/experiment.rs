@@ -208,7 +208,7 @@ pub fn simulate(
 }
 
 /// Whether a variation's score changed: its screening runs against the behaviour runs.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, serde::Deserialize)]
 pub struct Screening {
     pub scores: Vec<f64>,
     /// Two-sided Mann–Whitney U p-value (`None`: every score equal, no test possible).

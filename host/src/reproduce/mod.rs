@@ -8,10 +8,13 @@
 //!    compared by normalized squared error;
 //! 4. [`results`]: tables, Friedman tests, the box-plot figure, CSV/JSON and a plain summary.
 //!
+//! [`reanalyse`] re-estimates an earlier reproduction's cases without simulating anything.
+//!
 //! Every random choice derives from one seed, so a run is reproducible byte for byte.
 
 pub mod experiment;
 pub mod modifications;
+pub mod reanalyse;
 pub mod results;
 pub mod subjects;
 

@@ -55,7 +55,11 @@ impl Case {
 
     /// Records the truth runs and computes the errors.
     pub fn set_truth(&mut self, scores: &[f64]) {
-        let truth = summarise(scores);
+        self.set_truth_summary(summarise(scores));
+    }
+
+    /// Records the truth from its summary (a reanalysis keeps the earlier truth runs').
+    pub fn set_truth_summary(&mut self, truth: Summary) {
         self.errors = self
             .estimates
             .iter()

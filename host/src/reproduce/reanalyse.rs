@@ -1,0 +1,199 @@
+//! `pfsm reproduce --reanalyse DIR`: the estimators of today on the runs of an earlier
+//! reproduction.
+//!
+//! The expensive part of a reproduction is simulation: designs, screening and truth runs. The
+//! estimates are cheap. A reanalysis reads the earlier `results.json`, loads each studied
+//! machine's behaviour dumps again, regenerates the same modified machines (same seed, same
+//! rules), estimates them with the current estimators and keeps the earlier screening and truth,
+//! so a change to an estimator is measured on exactly the same cases in minutes.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context, Result};
+use serde::Deserialize;
+
+use super::experiment::{self, Screening};
+use super::modifications::{self, Kind};
+use super::results::{self, Case, Report};
+use super::subjects::Subject;
+use super::{Progress, Settings};
+use crate::campaign::Summary;
+use crate::estimate::Evidence;
+
+/// What a reanalysis needs from an earlier `results.json`.
+#[derive(Debug, Deserialize)]
+struct Earlier {
+    seed: u64,
+    quick: bool,
+    source: String,
+    robots: usize,
+    steps: u32,
+    truth_runs: u32,
+    screening_runs: u32,
+    alpha: f64,
+    subjects: Vec<EarlierSubject>,
+    subject_truths: Vec<Summary>,
+    cases: Vec<EarlierCase>,
+}
+
+#[derive(Debug, Deserialize)]
+struct EarlierSubject {
+    index: usize,
+    machine: String,
+    origin: String,
+    dumps: Vec<PathBuf>,
+    scores: Vec<f64>,
+    time_share: Vec<f64>,
+    active_states: usize,
+}
+
+#[derive(Debug, Deserialize)]
+struct EarlierCase {
+    subject: usize,
+    label: String,
+    machine: String,
+    screening: Option<Screening>,
+    truth: Option<Summary>,
+}
+
+/// Re-estimates every case of the reproduction in `earlier` and writes the outputs into `out`
+/// (which may be `earlier` itself; the designs and dumps are not copied).
+pub fn reanalyse(earlier: &Path, out: &Path, progress: &dyn Progress) -> Result<Report> {
+    let start = std::time::Instant::now();
+    let path = earlier.join("results.json");
+    let text = std::fs::read_to_string(&path)
+        .with_context(|| format!("cannot read {}", path.display()))?;
+    let old: Earlier = serde_json::from_str(&text)
+        .with_context(|| format!("{} is not a reproduction's results.json", path.display()))?;
+    if old.subject_truths.len() != old.subjects.len() {
+        bail!(
+            "{}: {} studied machines but {} fresh-run truths",
+            path.display(),
+            old.subjects.len(),
+            old.subject_truths.len()
+        );
+    }
+    let settings = if old.quick {
+        Settings::quick(out.to_path_buf(), old.seed)
+    } else {
+        Settings::full(out.to_path_buf(), old.seed)
+    };
+    let seeds = settings.seeds();
+    let subjects: Vec<Subject> = old
+        .subjects
+        .into_iter()
+        .enumerate()
+        .map(|(i, s)| {
+            if s.index != i {
+                bail!(
+                    "{}: studied machine {i} has index {}",
+                    path.display(),
+                    s.index
+                );
+            }
+            let machine = s
+                .machine
+                .parse()
+                .map_err(|e| anyhow::anyhow!("{}: studied machine {i}: {e}", path.display()))?;
+            Ok(Subject {
+                index: s.index,
+                machine,
+                origin: s.origin,
+                dumps: s.dumps,
+                scores: s.scores,
+                time_share: s.time_share,
+                active_states: s.active_states,
+            })
+        })
+        .collect::<Result<_>>()?;
+
+    progress.stage("re-estimating", subjects.len() as u64);
+    let mut cases: Vec<Case> = Vec::new();
+    let mut stored = old.cases.into_iter();
+    for s in &subjects {
+        let data = s
+            .load()
+            .with_context(|| format!("studied machine {} ({})", s.index, s.origin))?;
+        let evidence = Evidence::new(&data);
+        let history = crate::analyzer::History::from_dataset(&data);
+        let modified = modifications::prunings(s.index, &s.machine)
+            .into_iter()
+            .chain(modifications::variations(
+                s.index,
+                &evidence,
+                seeds.variation,
+            ));
+        for m in modified {
+            let Some(before) = stored.next() else {
+                bail!(
+                    "{}: fewer cases than the reproduction's rules generate (machine {}, {})",
+                    path.display(),
+                    s.index,
+                    m.label
+                );
+            };
+            if before.subject != m.subject
+                || before.label != m.label
+                || before.machine != m.machine.to_string()
+            {
+                bail!(
+                    "{}: case of machine {} `{}` does not match the regenerated `{}` of machine \
+                     {}: the file comes from another version of the modification rules",
+                    path.display(),
+                    before.subject,
+                    before.label,
+                    m.label,
+                    m.subject
+                );
+            }
+            let estimates = experiment::estimates(
+                &evidence,
+                &history,
+                &m,
+                settings.interval_resamples,
+                seeds.interval.wrapping_add(cases.len() as u64),
+            );
+            let mut case = Case::new(m, estimates);
+            case.screening = before.screening;
+            if let Some(truth) = before.truth {
+                case.set_truth_summary(truth);
+            }
+            cases.push(case);
+        }
+        progress.tick();
+    }
+    if let Some(extra) = stored.next() {
+        bail!(
+            "{}: more cases than the reproduction's rules generate (machine {}, {})",
+            path.display(),
+            extra.subject,
+            extra.label
+        );
+    }
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let experiments = [Kind::Pruning, Kind::Variation]
+        .into_iter()
+        .map(|k| results::experiment(k, &cases))
+        .collect();
+    let report = Report {
+        seed: old.seed,
+        quick: old.quick,
+        source: format!(
+            "{}; reanalysed from {}",
+            old.source.split("; reanalysed from").next().unwrap_or(""),
+            earlier.display()
+        ),
+        robots: old.robots,
+        steps: old.steps,
+        truth_runs: old.truth_runs,
+        screening_runs: old.screening_runs,
+        alpha: old.alpha,
+        subjects,
+        subject_truths: old.subject_truths,
+        cases,
+        experiments,
+        seconds: start.elapsed().as_secs_f64(),
+    };
+    report.write(out)?;
+    Ok(report)
+}
