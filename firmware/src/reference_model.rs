@@ -142,26 +142,42 @@ impl ReferenceModel {
         self.time = self.time.wrapping_add(1);
     }
 
-    fn sum(&self, values: &[f32; PROXIMITY_SENSORS]) -> Vector2 {
-        let mut s = Vector2::ZERO;
-        for (&v, &d) in values.iter().zip(self.directions.iter()) {
-            s += v * d;
+    /// Σ_i proximity_i · d_i and Σ_i light_i · d_i over the sensor directions d_i, each summed in
+    /// sensor order (the rounding of the reference model). A hand kernel on the components, both
+    /// sums in one loop: nalgebra's `s += v * d` in two loops costs 17 more instructions per control
+    /// step (2,223.6 instead of 2,206.2 in `examples/step_cost.rs`, callgrind).
+    fn sums(&self, ir: &InfraredReading) -> (Vector2, Vector2) {
+        let [mut px, mut py, mut lx, mut ly] = [0.0f32; 4];
+        for ((&p, &l), d) in ir
+            .proximity
+            .iter()
+            .zip(ir.light.iter())
+            .zip(self.directions.iter())
+        {
+            let [dx, dy] = d.data.0[0];
+            [px, py, lx, ly] = [px + p * dx, py + p * dy, lx + l * dx, ly + l * dy];
         }
-        s
+        (Vector2::new(px, py), Vector2::new(lx, ly))
     }
 
+    /// Out of line: inlined into the control step, LLVM lays the whole step out worse (2,308.6
+    /// instructions per step instead of 2,206.2 in `examples/step_cost.rs`, callgrind).
+    #[inline(never)]
     fn update_infrared(&mut self, ir: &InfraredReading) {
-        let s = self.sum(&ir.proximity);
-        let length = s.norm();
-        self.proximity = if length > 1.0 { (1.0 / length) * s } else { s };
+        let (proximity, light) = self.sums(ir);
+        let length = proximity.norm();
+        self.proximity = if length > 1.0 {
+            (1.0 / length) * proximity
+        } else {
+            proximity
+        };
 
         let seen = ir.light.iter().any(|&v| v > LIGHT_THRESHOLD);
-        let s = self.sum(&ir.light);
-        let length = s.norm();
+        let length = light.norm();
         self.light = if !seen {
             Vector2::ZERO
         } else if length > 0.0 {
-            (1.0 / length) * s
+            (1.0 / length) * light
         } else {
             Vector2::FORWARD
         };
