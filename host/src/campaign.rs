@@ -10,11 +10,46 @@ use std::fs;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
-use anyhow::{bail, Context, Result};
 use pfsm_shared::Machine;
 use rayon::prelude::*;
 use serde::Serialize;
 use sim_hal::{Mode, RunConfig};
+
+/// Why a campaign could not run or write its files.
+#[derive(Debug, thiserror::Error)]
+pub enum CampaignError {
+    #[error("no machine to simulate")]
+    NoMachine,
+    #[error("--runs must be at least 1")]
+    NoRuns,
+    #[error("{total} runs: at most {} fit the run numbers", u32::MAX)]
+    TooManyRuns { total: u64 },
+    #[error("cannot create output directory {}", dir.display())]
+    CreateDir {
+        dir: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("cannot start the worker threads")]
+    Threads(#[source] rayon::ThreadPoolBuildError),
+    /// The simulator refused run `run`.
+    #[error("run {run} (machine {machine}, seed {seed})")]
+    Run {
+        run: u32,
+        machine: usize,
+        seed: u64,
+        #[source]
+        source: sim_hal::RunError,
+    },
+    #[error("cannot write {}", path.display())]
+    Write {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("cannot encode the manifest")]
+    Encode(#[source] serde_json::Error),
+}
 
 /// A campaign to run.
 #[derive(Clone, Debug)]
@@ -101,20 +136,22 @@ impl Campaign {
         jobs: usize,
         out: Option<&Path>,
         progress: &(dyn Fn() + Sync),
-    ) -> Result<Vec<RunResult>> {
+    ) -> Result<Vec<RunResult>, CampaignError> {
         if self.machines.is_empty() {
-            bail!("no machine to simulate");
+            return Err(CampaignError::NoMachine);
         }
         if self.runs == 0 {
-            bail!("--runs must be at least 1");
+            return Err(CampaignError::NoRuns);
         }
         let total = self.machines.len() as u64 * self.runs as u64;
         if total > u32::MAX as u64 {
-            bail!("{total} runs: at most {} fit the run numbers", u32::MAX);
+            return Err(CampaignError::TooManyRuns { total });
         }
         if let Some(dir) = out {
-            fs::create_dir_all(dir)
-                .with_context(|| format!("cannot create output directory {}", dir.display()))?;
+            fs::create_dir_all(dir).map_err(|source| CampaignError::CreateDir {
+                dir: dir.to_owned(),
+                source,
+            })?;
         }
         let work: Vec<(usize, u32)> = (0..self.machines.len())
             .flat_map(|m| (0..self.runs).map(move |i| (m, i)))
@@ -122,8 +159,8 @@ impl Campaign {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(jobs)
             .build()
-            .context("cannot start the worker threads")?;
-        let results: Result<Vec<RunResult>> = pool.install(|| {
+            .map_err(CampaignError::Threads)?;
+        let results: Result<Vec<RunResult>, CampaignError> = pool.install(|| {
             work.par_iter()
                 .map(|&(m, i)| {
                     let r = self.one(m, i, out);
@@ -139,16 +176,23 @@ impl Campaign {
         Ok(results)
     }
 
-    fn one(&self, m: usize, i: u32, out: Option<&Path>) -> Result<RunResult> {
+    fn one(&self, m: usize, i: u32, out: Option<&Path>) -> Result<RunResult, CampaignError> {
         let (run, seed) = self.run_id(m, i);
-        let outcome = sim_hal::run(&self.machines[m], &self.config, run, seed)
-            .with_context(|| format!("run {run} (machine {m}, seed {seed})"))?;
+        let outcome =
+            sim_hal::run(&self.machines[m], &self.config, run, seed).map_err(|source| {
+                CampaignError::Run {
+                    run,
+                    machine: m,
+                    seed,
+                    source,
+                }
+            })?;
         let file = match out {
             Some(dir) => {
                 let name = dump_name(run);
                 let path = dir.join(&name);
                 fs::write(&path, outcome.dump())
-                    .with_context(|| format!("cannot write {}", path.display()))?;
+                    .map_err(|source| CampaignError::Write { path, source })?;
                 Some(name)
             }
             None => None,
@@ -211,14 +255,16 @@ impl Campaign {
         })
     }
 
-    fn write_manifest(&self, dir: &Path, results: &[RunResult]) -> Result<PathBuf> {
+    fn write_manifest(&self, dir: &Path, results: &[RunResult]) -> Result<PathBuf, CampaignError> {
         let path = dir.join(MANIFEST);
-        let mut text = serde_json::to_string_pretty(&self.manifest(results))?;
+        let mut text =
+            serde_json::to_string_pretty(&self.manifest(results)).map_err(CampaignError::Encode)?;
         text.push('\n');
-        let mut f =
-            fs::File::create(&path).with_context(|| format!("cannot write {}", path.display()))?;
-        f.write_all(text.as_bytes())
-            .with_context(|| format!("cannot write {}", path.display()))?;
+        let written = fs::File::create(&path).and_then(|mut f| f.write_all(text.as_bytes()));
+        written.map_err(|source| CampaignError::Write {
+            path: path.clone(),
+            source,
+        })?;
         Ok(path)
     }
 }

@@ -10,6 +10,7 @@
 //! | [`design`] | automatic design by iterated F-Race on the simulator |
 //! | [`dump`] | trace dumps on disk: reading, damage summaries, assembling run dumps |
 //! | [`episode`] | per-robot episodes and run rewards from decoded dumps |
+//! | [`estimator`] | the one estimator vocabulary: command-line names, reproduction columns, which likelihood each needs |
 //! | [`estimate`] | every estimator of a modified machine's score: the paper's, per-step rewards, the world model, doubly robust, bootstrap intervals |
 //! | [`import`] | AutoMoDe's own execution traces as the project's run dumps |
 //! | `mcap_export` | a dump as an MCAP file for Foxglove (feature `mcap`, on by default) |
@@ -27,6 +28,7 @@ pub mod design;
 pub mod dump;
 pub mod episode;
 pub mod estimate;
+pub mod estimator;
 pub mod import;
 #[cfg(feature = "mcap")]
 pub mod mcap_export;

@@ -6,7 +6,9 @@
 mod common;
 
 use common::*;
-use pfsm_host::estimate::{estimate, Evidence, Likelihood, Method, Modification, Setting, Target};
+use pfsm_host::estimate::{
+    estimate, Estimator, Evidence, Likelihood, Modification, Setting, Target,
+};
 use pfsm_host::ope::{self, Estimate, Start};
 use pfsm_shared::trace::Step;
 use pfsm_shared::{Action, Ground, Machine, Observation, TransitionDistribution};
@@ -159,15 +161,15 @@ fn condensed_estimates_equal_step_by_step_estimates() {
             let whole = episodes.evaluate(Start::Initial);
             let what = format!("{modification:?} {likelihood}");
             let episode_methods = [
-                (Method::EpisodeOis, &whole.ois),
-                (Method::EpisodeWis, &whole.wis),
-                (Method::EpisodePdis, &whole.pdis),
-                (Method::EpisodeCwpdis, &whole.cwpdis),
+                (Estimator::EpisodeOis, &whole.ois),
+                (Estimator::EpisodeWis, &whole.wis),
+                (Estimator::EpisodePdis, &whole.pdis),
+                (Estimator::EpisodeCwpdis, &whole.cwpdis),
             ];
             for (method, evaluation) in episode_methods {
                 let close = close_estimate(e.get(method).score, evaluation.estimate, scale, &what);
                 // Defined estimates are counted once per case, by the first method.
-                if method == Method::EpisodeOis {
+                if method == Estimator::EpisodeOis {
                     numbers += usize::from(close);
                 }
             }
@@ -196,8 +198,8 @@ fn condensed_estimates_equal_step_by_step_estimates() {
     let t = Target::new(&m, &modifications[4]).unwrap();
     let e = estimate(&evidence, &t, Likelihood::Exact).unwrap();
     let (w, c) = (
-        e.get(Method::EpisodeWis).score.unwrap(),
-        e.get(Method::EpisodeCwpdis).score.unwrap(),
+        e.get(Estimator::EpisodeWis).score.unwrap(),
+        e.get(Estimator::EpisodeCwpdis).score.unwrap(),
     );
     assert!((w - c).abs() > 1e-6, "{w} {c}");
 }

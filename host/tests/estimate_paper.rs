@@ -5,7 +5,7 @@ mod common;
 
 use common::*;
 use pfsm_host::estimate::{
-    behaviour_values, estimate, Evidence, Likelihood, Method, Modification, NoEstimate, Setting,
+    behaviour_values, estimate, Estimator, Evidence, Likelihood, Modification, NoEstimate, Setting,
     Target,
 };
 use pfsm_host::ope::{Estimate, Undefined};
@@ -15,7 +15,7 @@ fn set(text: &str) -> Modification {
     Modification::Set(vec![text.parse::<Setting>().unwrap()])
 }
 
-fn score(e: &pfsm_host::estimate::Estimation, method: Method) -> f64 {
+fn score(e: &pfsm_host::estimate::Estimation, method: Estimator) -> f64 {
     match e.get(method).score {
         Ok(v) => v,
         Err(why) => panic!("{method}: {why}"),
@@ -48,27 +48,27 @@ fn parameter_change_gives_the_hand_computed_estimates() {
     let target = Target::new(&data.machine, &set("0.0.p=0.25")).unwrap();
     let e = estimate(&evidence, &target, Likelihood::Exact).unwrap();
     assert_eq!(e.episodes, 4);
-    assert!(close(score(&e, Method::Naive), 3.0));
+    assert!(close(score(&e, Estimator::Naive), 3.0));
     // v_t(0) = 7.5 / 4.75 = 30/19, v_t(1) = 3/2, V_b = 3/2 both, Ḡ_T = 3/2, n = 2.
-    assert!(close(score(&e, Method::Wis), 117.0 / 38.0));
+    assert!(close(score(&e, Estimator::Wis), 117.0 / 38.0));
     // OIS: v(0) = 7.5 / 4 = 15/8.
-    assert!(close(score(&e, Method::Ois), 27.0 / 8.0));
+    assert!(close(score(&e, Estimator::Ois), 27.0 / 8.0));
     // The paper's PWIS: 27/19 + 3/4, times n.
-    assert!(close(score(&e, Method::PwisPaper), 165.0 / 38.0));
+    assert!(close(score(&e, Estimator::PwisPaper), 165.0 / 38.0));
     // PWIS normalised over every episode: S1's visitors A and C (weight 1, GP 3/4 each) over
     // A, C and the non-visitors B (9/4) and D (3/2): 27/19 + 1.5/5.75, times n.
-    assert!(close(score(&e, Method::Pwis), 1470.0 / 437.0));
-    assert!(close(score(&e, Method::EpisodeOis), 15.0 / 4.0));
-    assert!(close(score(&e, Method::EpisodeWis), 60.0 / 19.0));
+    assert!(close(score(&e, Estimator::Pwis), 1470.0 / 437.0));
+    assert!(close(score(&e, Estimator::EpisodeOis), 15.0 / 4.0));
+    assert!(close(score(&e, Estimator::EpisodeWis), 60.0 / 19.0));
     // Terminal reward, equal lengths: PDIS = OIS, CWPDIS = WIS.
-    assert!(close(score(&e, Method::EpisodePdis), 15.0 / 4.0));
-    assert!(close(score(&e, Method::EpisodeCwpdis), 60.0 / 19.0));
-    let d = e.get(Method::EpisodeWis).diagnostics.unwrap();
+    assert!(close(score(&e, Estimator::EpisodePdis), 15.0 / 4.0));
+    assert!(close(score(&e, Estimator::EpisodeCwpdis), 60.0 / 19.0));
+    let d = e.get(Estimator::EpisodeWis).diagnostics.unwrap();
     assert!(close(d.effective_sample_size, 361.0 / 125.0));
     assert_eq!(d.nonzero, 4);
     assert!(close(d.max_weight_share.unwrap(), 9.0 / 19.0));
     // The per-state diagnostics name the state with the fewest effective episodes.
-    assert_eq!(e.get(Method::Wis).weakest_state, Some(1));
+    assert_eq!(e.get(Estimator::Wis).weakest_state, Some(1));
     let s0 = e.states.iter().find(|s| s.state == 0).unwrap();
     assert_eq!(s0.wis.estimate, Estimate::Value(30.0 / 19.0));
 }
@@ -81,11 +81,11 @@ fn analyzer_likelihood_counts_only_fired_steps() {
     let e = estimate(&evidence, &target, Likelihood::Analyzer).unwrap();
     // Fires on black weigh (0.25/1)/(0.5/1) = 1/2; stays are ignored: A 1/2, B 1, C 1/2, D 1.
     // Episode WIS = (1 + 2 + 1/2 + 1) / 3 = 3/2 per robot.
-    assert!(close(score(&e, Method::EpisodeWis), 3.0));
-    assert!(close(score(&e, Method::EpisodeOis), 2.0 * 4.5 / 4.0));
+    assert!(close(score(&e, Estimator::EpisodeWis), 3.0));
+    assert!(close(score(&e, Estimator::EpisodeOis), 2.0 * 4.5 / 4.0));
     // Exact gives 60/19 for the same change.
     let exact = estimate(&evidence, &target, Likelihood::Exact).unwrap();
-    assert!(score(&exact, Method::EpisodeWis) > 3.1);
+    assert!(score(&exact, Estimator::EpisodeWis) > 3.1);
 }
 
 #[test]
@@ -102,13 +102,13 @@ fn analyzer_divides_by_the_number_of_transitions_of_each_machine() {
     let target = removal(&m, 2);
     let analyzer = estimate(&evidence, &target, Likelihood::Analyzer).unwrap();
     // A: (0.5/1)/(0.5/2) = 2; B: no fire, 1. Episode OIS = (2·1 + 1·1)/2 per robot, × 2 robots.
-    assert!(close(score(&analyzer, Method::EpisodeOis), 3.0));
+    assert!(close(score(&analyzer, Estimator::EpisodeOis), 3.0));
     // Exact: A's only evaluating step fires 0 on black, b = 0.5 · (½ · 1 + ½ · 0.9) (the fixed
     // transition is tried first half the time), π = 0.5. B stays twice on white: b = 0.9, π = 1.
     let exact = estimate(&evidence, &target, Likelihood::Exact).unwrap();
     let wa = 0.5 / (0.5 * (0.5 + 0.5 * 0.9));
     let wb = (1.0 / 0.9) * (1.0 / 0.9);
-    assert!(close(score(&exact, Method::EpisodeOis), wa + wb));
+    assert!(close(score(&exact, Estimator::EpisodeOis), wa + wb));
 }
 
 #[test]
@@ -139,12 +139,15 @@ fn target_equal_to_behaviour_weighs_every_episode_one() {
             );
         }
         // Normalised over every episode, the proportional values sum to naive.
-        assert!(close(score(&e, Method::Pwis), score(&e, Method::Naive)));
-        assert_eq!(score(&e, Method::Wis), score(&e, Method::Naive));
-        assert_eq!(score(&e, Method::Ois), score(&e, Method::Naive));
-        assert!(close(score(&e, Method::EpisodeWis), 3.0));
         assert!(close(
-            score(&e, Method::PwisPaper),
+            score(&e, Estimator::Pwis),
+            score(&e, Estimator::Naive)
+        ));
+        assert_eq!(score(&e, Estimator::Wis), score(&e, Estimator::Naive));
+        assert_eq!(score(&e, Estimator::Ois), score(&e, Estimator::Naive));
+        assert!(close(score(&e, Estimator::EpisodeWis), 3.0));
+        assert!(close(
+            score(&e, Estimator::PwisPaper),
             2.0 * (9.0 / 8.0 + 0.75)
         ));
     }
@@ -197,19 +200,19 @@ fn removing_a_state_zeroes_episodes_that_enter_it() {
     // (×2 each: 1/0.5), D once. v_t(0) = (4·2 + 2·1)/6 = 5/3; V_b(0) = 3/2; Ḡ_T = 3/2.
     let e = remove(1);
     assert_eq!(e.removed, Some(1));
-    assert!(close(score(&e, Method::Wis), 2.0 * 5.0 / 3.0));
+    assert!(close(score(&e, Estimator::Wis), 2.0 * 5.0 / 3.0));
     // GP of B = 2, of D = 1: (4·2 + 2·1)/6.
-    assert!(close(score(&e, Method::Pwis), 2.0 * 5.0 / 3.0));
-    assert!(close(score(&e, Method::EpisodeWis), 2.0 * 5.0 / 3.0));
-    assert_eq!(e.get(Method::EpisodeWis).diagnostics.unwrap().nonzero, 2);
+    assert!(close(score(&e, Estimator::Pwis), 2.0 * 5.0 / 3.0));
+    assert!(close(score(&e, Estimator::EpisodeWis), 2.0 * 5.0 / 3.0));
+    assert_eq!(e.get(Estimator::EpisodeWis).diagnostics.unwrap().nonzero, 2);
 
     // Remove S0: old S1 becomes the initial state and never leaves. From S1's first visit
     // A stays on grey (ratio 1), C fires back into S0 (0). v_t = 2, V_b = 3/2 → F_e = 2.
     let e = remove(0);
-    assert!(close(score(&e, Method::Wis), 4.0));
+    assert!(close(score(&e, Estimator::Wis), 4.0));
     // Every whole episode starts in the removed state: no whole-episode estimate.
     assert_eq!(
-        e.get(Method::EpisodeWis).score,
+        e.get(Estimator::EpisodeWis).score,
         Err(NoEstimate::Episodes(Undefined::ZeroWeights))
     );
     assert_eq!(e.skipped_states, Vec::<u8>::new());
@@ -225,7 +228,7 @@ fn a_state_whose_episodes_all_weigh_zero_makes_the_paper_estimates_undefined() {
     let evidence = Evidence::new(&data);
     let t = removal(&m, 1);
     let e = estimate(&evidence, &t, Likelihood::Exact).unwrap();
-    for method in [Method::Wis, Method::Pwis, Method::Ois] {
+    for method in [Estimator::Wis, Estimator::Pwis, Estimator::Ois] {
         assert_eq!(
             e.get(method).score,
             Err(NoEstimate::State {
@@ -235,7 +238,7 @@ fn a_state_whose_episodes_all_weigh_zero_makes_the_paper_estimates_undefined() {
             "{method}"
         );
     }
-    assert!(e.get(Method::Naive).score.is_ok());
+    assert!(e.get(Estimator::Naive).score.is_ok());
 }
 
 #[test]
@@ -251,7 +254,7 @@ fn unvisited_target_states_are_skipped() {
     let e = estimate(&evidence, &t, Likelihood::Exact).unwrap();
     assert_eq!(e.skipped_states, vec![1]);
     // Only S0 counts: weights A 1, B 0.25/0.5; all returns 1 → WIS 1 → F_e = 1 · Ḡ_T.
-    assert!(close(score(&e, Method::Wis), 2.0));
+    assert!(close(score(&e, Estimator::Wis), 2.0));
 }
 
 #[test]

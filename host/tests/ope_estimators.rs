@@ -2,8 +2,8 @@
 //! invariances.
 
 use pfsm_host::ope::{
-    bootstrap_estimate, ois, wis, EpisodeError, Episodes, Estimate, Estimator, Evaluations, Policy,
-    Start, Step, Undefined, WeightedReturn,
+    bootstrap_estimate, ois, wis, EpisodeError, Episodes, Estimate, Evaluations, Policy, Start,
+    Step, Undefined, WeightedReturn, Weighting,
 };
 use pfsm_host::stats::Bootstrap;
 
@@ -26,7 +26,7 @@ fn episodes(data: &[&Plain]) -> Episodes {
     episodes
 }
 
-fn value(evaluations: &Evaluations, estimator: Estimator) -> f64 {
+fn value(evaluations: &Evaluations, estimator: Weighting) -> f64 {
     match evaluations.get(estimator).estimate {
         Estimate::Value(v) => v,
         Estimate::Undefined { reason } => panic!("{estimator} undefined: {reason}"),
@@ -41,7 +41,7 @@ fn assert_close(got: f64, want: f64, what: &str) {
 }
 
 fn assert_values(evaluations: &Evaluations, want: [f64; 4]) {
-    for (estimator, want) in Estimator::ALL.into_iter().zip(want) {
+    for (estimator, want) in Weighting::ALL.into_iter().zip(want) {
         assert_close(value(evaluations, estimator), want, estimator.name());
     }
 }
@@ -108,7 +108,7 @@ fn first_visit_values_by_hand() {
     assert_values(&set.evaluate(Start::FirstVisit(2)), [2.0, 6.0, 2.0, 6.0]);
     // A state nobody visits.
     let none = set.evaluate(Start::FirstVisit(9));
-    for estimator in Estimator::ALL {
+    for estimator in Weighting::ALL {
         assert_eq!(
             none.get(estimator).estimate,
             Estimate::Undefined {
@@ -124,7 +124,7 @@ fn permuting_episodes_changes_nothing() {
     let reference = episodes(&PER_STEP).evaluate(Start::Initial);
     for order in [[0, 2, 1], [1, 0, 2], [1, 2, 0], [2, 0, 1], [2, 1, 0]] {
         let permuted = episodes(&order.map(|i| PER_STEP[i])).evaluate(Start::Initial);
-        for estimator in Estimator::ALL {
+        for estimator in Weighting::ALL {
             assert_close(
                 value(&permuted, estimator),
                 value(&reference, estimator),
@@ -153,14 +153,14 @@ fn scaling_all_weights_leaves_wis_and_cwpdis_unchanged() {
         .collect();
     let scaled: Vec<&Plain> = scaled.iter().map(Vec::as_slice).collect();
     let scaled = episodes(&scaled).evaluate(Start::Initial);
-    for estimator in [Estimator::Wis, Estimator::Cwpdis] {
+    for estimator in [Weighting::Wis, Weighting::Cwpdis] {
         assert_close(
             value(&scaled, estimator),
             value(&reference, estimator),
             estimator.name(),
         );
     }
-    for estimator in [Estimator::Ois, Estimator::Pdis] {
+    for estimator in [Weighting::Ois, Weighting::Pdis] {
         assert_close(
             value(&scaled, estimator),
             2.0 * value(&reference, estimator),
@@ -223,7 +223,7 @@ fn zero_weights_and_no_episodes_are_undefined() {
         &[(0, 0.5, 0.5, 0.0), (1, 0.3, 0.0, 2.0)],
     ]);
     let e = zero.evaluate(Start::Initial);
-    for estimator in Estimator::ALL {
+    for estimator in Weighting::ALL {
         assert_eq!(
             e.get(estimator).estimate,
             Estimate::Undefined {
@@ -353,8 +353,8 @@ fn long_episodes_neither_underflow_nor_overflow() {
         }
         let e = set.evaluate(Start::Initial);
         // Weights W and W/2: WIS = (2 + 5/2)/1.5 = 3, whatever W is.
-        assert_close(value(&e, Estimator::Wis), 3.0, "WIS");
-        assert_close(value(&e, Estimator::Cwpdis), 3.0, "CWPDIS");
+        assert_close(value(&e, Weighting::Wis), 3.0, "WIS");
+        assert_close(value(&e, Weighting::Cwpdis), 3.0, "CWPDIS");
         assert_close(e.wis.diagnostics.effective_sample_size, 2.25 / 1.25, "ESS");
         let ois = e.ois.estimate;
         if pi > b {
@@ -396,9 +396,9 @@ fn selections_repeat_and_skip_episodes() {
     let once = set.evaluate_selection(&[0, 1], Start::Initial);
     let twice = set.evaluate_selection(&[0, 1, 1, 0], Start::Initial);
     // W = (1, 3), G = (3, 1): WIS = 6/4 either way; OIS = 6/2.
-    assert_close(value(&once, Estimator::Wis), 1.5, "WIS");
-    assert_close(value(&twice, Estimator::Wis), 1.5, "WIS");
-    assert_close(value(&twice, Estimator::Ois), 3.0, "OIS");
+    assert_close(value(&once, Weighting::Wis), 1.5, "WIS");
+    assert_close(value(&twice, Weighting::Wis), 1.5, "WIS");
+    assert_close(value(&twice, Weighting::Ois), 3.0, "OIS");
     assert_eq!(twice.ois.diagnostics.episodes, 4);
 }
 
@@ -422,12 +422,12 @@ fn bootstrap_over_runs() {
         level: 0.9,
         seed: 3,
     };
-    let b = bootstrap_estimate(&set, &groups, Start::Initial, Estimator::Wis, &config).unwrap();
-    let again = bootstrap_estimate(&set, &groups, Start::Initial, Estimator::Wis, &config).unwrap();
+    let b = bootstrap_estimate(&set, &groups, Start::Initial, Weighting::Wis, &config).unwrap();
+    let again = bootstrap_estimate(&set, &groups, Start::Initial, Weighting::Wis, &config).unwrap();
     assert_eq!(b, again, "same seed, same intervals");
     assert_close(
         b.estimate,
-        value(&set.evaluate(Start::Initial), Estimator::Wis),
+        value(&set.evaluate(Start::Initial), Weighting::Wis),
         "estimate",
     );
     assert!(b.percentile.lower <= b.estimate && b.estimate <= b.percentile.upper);

@@ -7,7 +7,9 @@
 use std::path::Path;
 
 use pfsm_host::episode::DatasetBuilder;
-use pfsm_host::estimate::{estimate, Evidence, Likelihood, Method, Modification, Setting, Target};
+use pfsm_host::estimate::{
+    estimate, Estimator, Evidence, Likelihood, Modification, Setting, Target,
+};
 use pfsm_shared::{parse, Machine};
 use sim_hal::{run, Mission, RunConfig};
 
@@ -46,21 +48,21 @@ fn a_large_parameter_change_is_estimated_towards_the_simulated_truth() {
     let target = Target::new(&behaviour, &Modification::Set(vec![setting])).unwrap();
     let estimation = estimate(&Evidence::new(&data), &target, Likelihood::Exact).unwrap();
     let truth = mean_score(&target.machine, &config, 1500);
-    let naive = estimation.get(Method::Naive).score.unwrap();
+    let naive = estimation.get(Estimator::Naive).score.unwrap();
     // The change matters: the simulated mean drops by more than a quarter.
     assert!(truth < 0.75 * naive, "truth {truth}, naive {naive}");
 
     // Eq. 5 with ordinary importance-sampling values moves from the naive estimate towards the
     // truth. (The self-normalised WIS and PWIS barely move here: with the per-robot reward F / n
     // shared by all robots of a run, normalising the weights leaves only the ranking of runs.)
-    let ois = estimation.get(Method::Ois).score.unwrap();
+    let ois = estimation.get(Estimator::Ois).score.unwrap();
     assert!(ois < naive, "ois {ois}, naive {naive}");
     assert!(
         (ois - truth).abs() < (naive - truth).abs(),
         "ois {ois}, truth {truth}, naive {naive}"
     );
     // Every episode keeps a non-zero weight (the change is supported), but few dominate.
-    let d = estimation.get(Method::Ois).diagnostics.unwrap();
+    let d = estimation.get(Estimator::Ois).diagnostics.unwrap();
     assert_eq!(d.nonzero, d.episodes);
     assert!(d.effective_sample_size < d.episodes as f64 / 4.0, "{d:?}");
 }

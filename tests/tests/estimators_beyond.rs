@@ -6,8 +6,8 @@ use std::path::Path;
 
 use pfsm_host::episode::{Dataset, DatasetBuilder};
 use pfsm_host::estimate::{
-    evaluate, intervals, Calibration, Evidence, IntervalSettings, Likelihood, Method, Modification,
-    Target,
+    evaluate, intervals, Calibration, Estimator, Evidence, IntervalSettings, Likelihood,
+    Modification, Target,
 };
 use pfsm_shared::trace::{decode_all, Record};
 use pfsm_shared::{parse, Machine};
@@ -78,7 +78,7 @@ fn the_behaviour_itself_is_estimated_as_naive_by_every_estimator() {
     assert!(e.support.is_ok());
     for s in &e.estimates {
         let value = s.score.unwrap_or_else(|why| panic!("{}: {why}", s.method));
-        if s.method == Method::PwisPaper {
+        if s.method == Estimator::PwisPaper {
             // The paper's eq. 6 averages each state over its own visitors: not naive.
             assert!((value - naive).abs() > 1e-6, "{value} vs {naive}");
         } else {
@@ -125,7 +125,7 @@ fn a_removal_is_estimated_near_its_simulated_truth_with_intervals() {
         / 30.0;
     let e = evaluate(&evidence, &target, Likelihood::Exact);
     let naive = evidence.mean_score;
-    for method in [Method::Model, Method::Dr, Method::Wdr] {
+    for method in [Estimator::Model, Estimator::Dr, Estimator::Wdr] {
         let v = e.get(method).score.unwrap();
         assert!(
             (v - truth).abs() <= 0.25 * truth,
@@ -133,7 +133,7 @@ fn a_removal_is_estimated_near_its_simulated_truth_with_intervals() {
         );
     }
     // The paper's WIS cannot leave the range of the behaviour runs' scores.
-    let wis = e.get(Method::Wis).score.unwrap();
+    let wis = e.get(Estimator::Wis).score.unwrap();
     assert!((wis - truth).abs() > 0.5 * truth, "{wis} vs {truth}");
 
     let settings = IntervalSettings {
@@ -159,7 +159,10 @@ fn a_removal_is_estimated_near_its_simulated_truth_with_intervals() {
             (a, b) => panic!("{}: interval {a:?} for estimate {b:?}", i.method),
         }
     }
-    let model = bounds.iter().find(|i| i.method == Method::Model).unwrap();
+    let model = bounds
+        .iter()
+        .find(|i| i.method == Estimator::Model)
+        .unwrap();
     let b = model.interval.as_ref().unwrap();
     assert!(b.percentile.lower < b.percentile.upper, "{b:?}");
 }

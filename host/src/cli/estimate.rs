@@ -4,12 +4,16 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use anyhow::{bail, Result};
-use serde_json::{json, Value};
+use serde::Serialize;
 
+use super::json::{
+    analyzer_reports, AnalyzerReport, DataReport, RewardsReport, ScoreReport, StateReport,
+    UnsupportedReport,
+};
 use crate::episode::{self, Dataset};
 use crate::estimate::{
     evaluate, intervals, EstimateInterval, Estimation, Evidence, IntervalSettings, Likelihood,
-    Modification, NoEstimate, Rewards, ScoreEstimate, Setting, Target, Unsupported,
+    Modification, Rewards, ScoreEstimate, Setting, Target,
 };
 use crate::ope::{Diagnostics, Estimate, Evaluation};
 
@@ -22,6 +26,36 @@ pub struct DataArgs {
     /// Machine-readable output.
     #[arg(long)]
     pub json: bool,
+}
+
+/// `pfsm estimate --json`: the data read, the target, every estimate (the analyzer port's rows
+/// last) and the per-state values.
+#[derive(Debug, Serialize)]
+pub struct EstimateReport {
+    #[serde(flatten)]
+    pub data: DataReport,
+    pub rewards: RewardsReport,
+    /// The target machine (AutoMoDe string).
+    pub target: String,
+    /// The behaviour state removed, if any.
+    pub removed_state: Option<u8>,
+    /// `exact` or `analyzer`.
+    pub likelihood: &'static str,
+    /// Changes the likelihood cannot see.
+    pub unobservable: Vec<String>,
+    /// Whether the data support the target.
+    pub supported: bool,
+    /// The first target action the behaviour never takes; absent when supported.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub unsupported: Option<UnsupportedReport>,
+    pub estimates: Vec<ScoreReport>,
+    /// Why no interval could be computed; absent otherwise.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub intervals_undefined: Option<String>,
+    pub states: Vec<StateReport>,
+    /// Target states never visited in the behaviour data.
+    pub skipped_states: Vec<u8>,
+    pub analyzer: AnalyzerReport,
 }
 
 /// Estimate the swarm score of a modified machine from the traces of the machine that ran.
@@ -40,7 +74,7 @@ pub struct EstimateArgs {
     #[arg(long, value_name = "S.T.P=V")]
     pub set: Vec<Setting>,
     /// How the probability of a logged action is computed.
-    #[arg(long, value_enum, default_value_t = Likelihood::Exact)]
+    #[arg(long, value_parser = super::named::<Likelihood>(&Likelihood::NAMES), default_value_t = Likelihood::Exact)]
     pub likelihood: Likelihood,
     #[command(flatten)]
     pub interval: IntervalArgs,
@@ -97,36 +131,27 @@ pub fn run(args: EstimateArgs) -> Result<i32> {
     });
     let analyzer = crate::cli::analyzer::estimate(&data, &target);
     if args.data.json {
-        let mut report = data_json(&data);
-        report["rewards"] = rewards_json(&evidence.rewards);
-        report["target"] = json!(target.machine.to_string());
-        report["removed_state"] = json!(target.removed);
-        report["likelihood"] = json!(args.likelihood.name());
-        report["unobservable"] = json!(target
-            .unobservable
-            .iter()
-            .map(|u| u.to_string())
-            .collect::<Vec<_>>());
-        report["supported"] = json!(e.support.is_ok());
-        if let Err(u) = &e.support {
-            report["unsupported"] = unsupported_json(u);
-        }
-        report["estimates"] = Value::Array(
-            e.estimates
+        let (analyzer_rows, analyzer_report) = analyzer_reports(&analyzer);
+        let report = EstimateReport {
+            data: DataReport::new(&data),
+            rewards: RewardsReport::new(&evidence.rewards),
+            target: target.machine.to_string(),
+            removed_state: target.removed,
+            likelihood: args.likelihood.name(),
+            unobservable: target.unobservable.iter().map(|u| u.to_string()).collect(),
+            supported: e.support.is_ok(),
+            unsupported: e.support.as_ref().err().map(UnsupportedReport::new),
+            estimates: e
+                .estimates
                 .iter()
-                .map(|s| {
-                    let mut v = score_json(s);
-                    add_interval_json(&mut v, s, bounds.as_ref());
-                    v
-                })
+                .map(|s| ScoreReport::with_interval(s, interval_of(s, bounds.as_ref())))
+                .chain(analyzer_rows)
                 .collect(),
-        );
-        if let Some(Err(why)) = &bounds {
-            report["intervals_undefined"] = json!(why);
-        }
-        report["states"] = states_json(&e);
-        report["skipped_states"] = json!(e.skipped_states);
-        crate::cli::analyzer::add_json(&mut report, &analyzer);
+            intervals_undefined: bounds.as_ref().and_then(|b| b.as_ref().err().cloned()),
+            states: StateReport::all(&e),
+            skipped_states: e.skipped_states.clone(),
+            analyzer: analyzer_report,
+        };
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
         let mut out = String::new();
@@ -160,46 +185,6 @@ fn interval_of<'a>(
     bounds: Option<&'a Result<Vec<EstimateInterval>, String>>,
 ) -> Option<&'a EstimateInterval> {
     bounds?.as_ref().ok()?.iter().find(|i| i.method == s.method)
-}
-
-fn add_interval_json(
-    v: &mut Value,
-    s: &ScoreEstimate,
-    bounds: Option<&Result<Vec<EstimateInterval>, String>>,
-) {
-    let Some(i) = interval_of(s, bounds) else {
-        return;
-    };
-    match &i.interval {
-        Ok(b) => {
-            v["interval"] = json!([b.percentile.lower, b.percentile.upper]);
-            v["bca"] = b.bca.map_or(Value::Null, |c| json!([c.lower, c.upper]));
-            v["resamples_defined"] = json!(b.defined);
-        }
-        Err(why) => {
-            v["interval"] = Value::Null;
-            v["interval_undefined"] = json!(why);
-        }
-    }
-}
-
-/// What reward detection found, as JSON.
-pub fn rewards_json(r: &Rewards) -> Value {
-    let (terminal, zero) = r.fallbacks();
-    json!({
-        "detector": format!("{:?}", r.detector).to_lowercase(),
-        "detection_rate": r.detection_rate(),
-        "terminal_fallback_runs": terminal,
-        "zero_score_runs": zero,
-        "runs": r.runs.iter().map(|run| json!({
-            "run": run.run,
-            "score": run.score,
-            "episodes": run.episodes,
-            "events": run.events,
-            "detection_rate": run.detection_rate(),
-            "calibration": run.calibration,
-        })).collect::<Vec<_>>(),
-    })
 }
 
 /// One line on reward detection.
@@ -256,34 +241,6 @@ pub fn write_data(out: &mut String, data: &Dataset) {
     if data.excluded.len() > SHOWN {
         let _ = writeln!(out, "  ... and {} more", data.excluded.len() - SHOWN);
     }
-}
-
-/// The data summary as JSON.
-pub fn data_json(data: &Dataset) -> Value {
-    json!({
-        "behaviour": data.machine.to_string(),
-        "runs": data.runs.len(),
-        "episodes": data.episodes.len(),
-        "mean_score": data.mean_score(),
-        "excluded": data.excluded.iter().map(|x| json!({
-            "path": x.path.display().to_string(),
-            "run": x.run,
-            "robot": x.robot,
-            "why": x.why.to_string(),
-        })).collect::<Vec<_>>(),
-        "dumps": data.dumps.iter().map(|d| json!({
-            "path": d.path.display().to_string(),
-            "run": d.run,
-            "episodes": d.episodes,
-            "excluded": d.excluded,
-            "damaged_frames": d.damaged_frames,
-            "unknown_frames": d.unknown_frames,
-            "truncated_bytes": d.truncated_bytes,
-            "sequence_gaps": d.gaps,
-            "faults": d.faults,
-            "overflows": d.overflows,
-        })).collect::<Vec<_>>(),
-    })
 }
 
 fn write_estimation(
@@ -383,69 +340,4 @@ fn evaluation_value(e: &Evaluation) -> String {
         Estimate::Value(v) => format!("{v:.4}"),
         Estimate::Undefined { .. } => "undefined".to_string(),
     }
-}
-
-fn diagnostics_json(d: &Diagnostics) -> Value {
-    json!({
-        "episodes": d.episodes,
-        "nonzero": d.nonzero,
-        "effective_sample_size": d.effective_sample_size,
-        "max_weight_share": d.max_weight_share,
-    })
-}
-
-fn estimate_json(e: &Estimate) -> Value {
-    match e {
-        Estimate::Value(v) => json!(v),
-        Estimate::Undefined { reason } => json!({ "undefined": reason.to_string() }),
-    }
-}
-
-/// One estimator's result as JSON: `score` is a number or `{"undefined": reason}`.
-pub fn score_json(s: &ScoreEstimate) -> Value {
-    json!({
-        "estimator": s.method.name(),
-        "score": match &s.score {
-            Ok(v) => json!(v),
-            Err(why) => json!({ "undefined": why.to_string(), "unsupported": matches!(why, NoEstimate::Unsupported(_)) }),
-        },
-        "diagnostics": s.diagnostics.as_ref().map(diagnostics_json),
-        "weakest_state": s.weakest_state,
-    })
-}
-
-fn states_json(e: &Estimation) -> Value {
-    Value::Array(
-        e.states
-            .iter()
-            .map(|s| {
-                json!({
-                    "state": s.state,
-                    "behaviour_state": s.behaviour_state,
-                    "episodes": s.episodes,
-                    "behaviour_value": s.behaviour_value,
-                    "behaviour_proportional": s.behaviour_proportional,
-                    "ois": estimate_json(&s.ois.estimate),
-                    "wis": estimate_json(&s.wis.estimate),
-                    "pwis": estimate_json(&s.pwis.estimate),
-                    "wis_diagnostics": diagnostics_json(&s.wis.diagnostics),
-                    "pwis_diagnostics": diagnostics_json(&s.pwis.diagnostics),
-                })
-            })
-            .collect(),
-    )
-}
-
-/// An unsupported action as JSON.
-pub fn unsupported_json(u: &Unsupported) -> Value {
-    json!({
-        "message": u.to_string(),
-        "episode": u.episode,
-        "run": u.run,
-        "robot": u.robot,
-        "step": u.step,
-        "state": u.state,
-        "action": crate::episode::action_name(u.action),
-        "probability": u.probability,
-    })
 }

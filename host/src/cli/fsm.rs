@@ -1,12 +1,13 @@
 //! `pfsm fsm ...`: look at machines written as AutoMoDe strings.
 
+use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
 use pfsm_shared::{parse, Behaviour, Condition, Machine};
-use serde_json::{json, Value};
+use serde::Serialize;
 
 #[derive(Debug, Args)]
 pub struct FsmArgs {
@@ -46,7 +47,7 @@ pub fn run(args: FsmArgs) -> Result<i32> {
         FsmCommand::Show { machine, json } => {
             let m = parse_arg(&machine)?;
             if json {
-                println!("{}", serde_json::to_string_pretty(&machine_json(&m))?);
+                println!("{}", serde_json::to_string_pretty(&machine_report(&m))?);
             } else {
                 print!("{}", describe(&m));
             }
@@ -133,32 +134,109 @@ fn describe(m: &Machine) -> String {
     s
 }
 
-fn machine_json(m: &Machine) -> Value {
-    let states: Vec<Value> = m
+/// `pfsm fsm show --json`: the machine's states and its canonical string.
+#[derive(Debug, Serialize)]
+pub struct MachineReport {
+    pub states: Vec<StateReport>,
+    /// The machine as AutoMoDe writes it.
+    pub canonical: String,
+}
+
+/// One state of a machine.
+#[derive(Debug, Serialize)]
+pub struct StateReport {
+    /// S0, S1, ... as numbered in the string.
+    pub index: usize,
+    pub behaviour: BehaviourReport,
+    pub transitions: Vec<TransitionReport>,
+}
+
+/// A state's behaviour.
+#[derive(Debug, Serialize)]
+pub struct BehaviourReport {
+    /// AutoMoDe's behaviour number (`--s<i>`).
+    pub id: u8,
+    pub name: &'static str,
+    /// Its one parameter, keyed by AutoMoDe's name for it (`rwm`, `att`, `rep`), if it has one.
+    #[serde(flatten)]
+    pub parameter: BTreeMap<&'static str, f64>,
+}
+
+/// One outgoing transition.
+#[derive(Debug, Serialize)]
+pub struct TransitionReport {
+    /// Its index among the state's transitions.
+    pub index: usize,
+    /// The state it leads to.
+    pub destination: u8,
+    pub condition: ConditionReport,
+}
+
+/// A transition's condition.
+#[derive(Debug, Serialize)]
+pub struct ConditionReport {
+    /// AutoMoDe's condition number (`--c<i>x<j>`).
+    pub id: u8,
+    pub name: &'static str,
+    /// The probability parameter.
+    pub p: f64,
+    /// The neighbour-count slope of the two neighbour conditions; absent for the others.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub w: Option<f64>,
+}
+
+/// `pfsm fsm check --json`: one line per line of the file.
+#[derive(Debug, Serialize)]
+pub struct CheckLine {
+    /// 1-based line number.
+    pub line: usize,
+    pub valid: bool,
+    /// States of a valid machine; absent for an invalid one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub states: Option<usize>,
+    /// Why the line is invalid (token and position); absent for a valid one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
+}
+
+fn machine_report(m: &Machine) -> MachineReport {
+    let states = m
         .states()
         .iter()
         .enumerate()
-        .map(|(i, s)| {
-            let mut b = json!({ "id": s.behaviour.id(), "name": s.behaviour.name() });
-            if let Some((p, v, _)) = s.behaviour.param() {
-                b[p.name()] = json!(v);
-            }
-            let transitions: Vec<Value> = s
+        .map(|(i, s)| StateReport {
+            index: i,
+            behaviour: BehaviourReport {
+                id: s.behaviour.id(),
+                name: s.behaviour.name(),
+                parameter: s
+                    .behaviour
+                    .param()
+                    .map(|(p, v, _)| (p.name(), v))
+                    .into_iter()
+                    .collect(),
+            },
+            transitions: s
                 .transitions
                 .iter()
                 .enumerate()
-                .map(|(j, t)| {
-                    let mut c = json!({ "id": t.condition.id(), "name": t.condition.name(), "p": t.condition.p().0 });
-                    if let Some((w, _)) = t.condition.w() {
-                        c["w"] = json!(w);
-                    }
-                    json!({ "index": j, "destination": t.destination, "condition": c })
+                .map(|(j, t)| TransitionReport {
+                    index: j,
+                    destination: t.destination,
+                    condition: ConditionReport {
+                        id: t.condition.id(),
+                        name: t.condition.name(),
+                        p: t.condition.p().0,
+                        w: t.condition.w().map(|(w, _)| w),
+                    },
                 })
-                .collect();
-            json!({ "index": i, "behaviour": b, "transitions": transitions })
+                .collect(),
         })
         .collect();
-    json!({ "states": states, "canonical": m.to_string() })
+    MachineReport {
+        states,
+        canonical: m.to_string(),
+    }
 }
 
 /// Graphviz DOT of the machine: one node per state, one edge per transition, labelled `j: condition`.
@@ -205,7 +283,12 @@ fn check(file: &PathBuf, json: bool) -> Result<i32> {
                 if json {
                     println!(
                         "{}",
-                        json!({ "line": i + 1, "valid": true, "states": m.len() })
+                        serde_json::to_string(&CheckLine {
+                            line: i + 1,
+                            valid: true,
+                            states: Some(m.len()),
+                            error: None,
+                        })?
                     );
                 }
             }
@@ -214,7 +297,12 @@ fn check(file: &PathBuf, json: bool) -> Result<i32> {
                 if json {
                     println!(
                         "{}",
-                        json!({ "line": i + 1, "valid": false, "error": e.to_string() })
+                        serde_json::to_string(&CheckLine {
+                            line: i + 1,
+                            valid: false,
+                            states: None,
+                            error: Some(e.to_string()),
+                        })?
                     );
                 } else {
                     println!("{}:{}: {e}", file.display(), i + 1);

@@ -5,10 +5,12 @@ use std::io::{BufReader, Write};
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
-use serde_json::{json, Value};
+use serde::Serialize;
 
+use super::named;
+use crate::estimator::Estimator;
 use crate::ope::jsonl::{read_episodes, EpisodeFile};
-use crate::ope::{bootstrap_estimate, Estimate, Estimator, Evaluation, Start};
+use crate::ope::{bootstrap_estimate, Estimate, Evaluation, Start, Weighting};
 use crate::stats::{Bootstrap, BootstrapIntervals, Interval};
 
 /// Estimate a target policy's value by importance sampling.
@@ -22,7 +24,7 @@ pub struct Args {
     /// Episodes, one JSON object per line.
     pub file: PathBuf,
     /// Importance-sampling estimator.
-    #[arg(long, value_enum, default_value_t = Estimator::Wis)]
+    #[arg(long, value_parser = named::<Estimator>(&Estimator::WEIGHTED_NAMES), default_value_t = Estimator::Wis)]
     pub estimator: Estimator,
     /// Estimate the value of this state, from each episode's first visit, instead of the start
     /// value.
@@ -53,14 +55,14 @@ pub fn run(args: Args) -> Result<()> {
         None => Start::Initial,
         Some(name) => Start::FirstVisit(file.states.id(name).unwrap_or(u32::MAX)),
     };
-    let evaluation = *file.episodes.evaluate(start).get(args.estimator);
+    let evaluation = *file.episodes.evaluate(start).get(weighting(&args)?);
     let intervals = match args.bootstrap {
         Some(resamples) => Some(bootstrap(&file, start, &args, resamples)?),
         None => None,
     };
     let mut out = std::io::stdout().lock();
     if args.json {
-        let report = json_report(&args, &file, &evaluation, intervals.as_ref());
+        let report = json_report(&args, &file, &evaluation, intervals.as_ref())?;
         writeln!(out, "{report}")?;
     } else {
         write_text(&mut out, &args, &file, &evaluation, intervals.as_ref())?;
@@ -83,10 +85,22 @@ fn bootstrap(
         &file.episodes,
         &file.groups(),
         start,
-        args.estimator,
+        weighting(args)?,
         &config,
     )
     .context("bootstrap")
+}
+
+/// How `--estimator` combines the weights (clap lets only the four importance-sampling
+/// estimators through).
+fn weighting(args: &Args) -> Result<Weighting> {
+    args.estimator.weighting().ok_or_else(|| {
+        anyhow::anyhow!(
+            "--estimator {}: generic episodes take one of {}",
+            args.estimator,
+            Estimator::WEIGHTED_NAMES.join(", ")
+        )
+    })
 }
 
 fn target(args: &Args) -> String {
@@ -107,12 +121,17 @@ fn write_text(
     match evaluation.estimate {
         Estimate::Value(v) => {
             let v = significant(v);
-            writeln!(out, "{} estimate of {}: {v}", args.estimator, target(args))?
+            writeln!(
+                out,
+                "{} estimate of {}: {v}",
+                weighting(args)?,
+                target(args)
+            )?
         }
         Estimate::Undefined { reason } => writeln!(
             out,
             "{} estimate of {}: undefined ({reason})",
-            args.estimator,
+            weighting(args)?,
             target(args)
         )?,
     }
@@ -172,38 +191,94 @@ fn significant(v: f64) -> String {
     }
 }
 
+/// `pfsm ope --json`: the estimate, its weights' diagnostics and the bootstrap intervals.
+#[derive(Debug, Serialize)]
+pub struct OpeReport {
+    /// `ois`, `wis`, `pdis` or `cwpdis`.
+    pub estimator: &'static str,
+    /// The state whose first-visit value is estimated; `null` for the start value.
+    pub state: Option<String>,
+    /// The estimate; `null` when undefined.
+    pub estimate: Option<f64>,
+    /// Why the estimate is undefined; `null` when defined.
+    pub undefined: Option<String>,
+    /// Episodes read.
+    pub episodes: usize,
+    /// Episodes used (for a state: those visiting it).
+    pub visiting: usize,
+    pub nonzero_weights: usize,
+    /// Kish effective sample size.
+    pub effective_sample_size: f64,
+    /// Largest weight share; `null` when every weight is 0.
+    pub max_weight_share: Option<f64>,
+    /// Absent without `--bootstrap`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bootstrap: Option<BootstrapReport>,
+}
+
+/// The bootstrap intervals of `pfsm ope --bootstrap N`.
+#[derive(Debug, Serialize)]
+pub struct BootstrapReport {
+    pub resamples: usize,
+    /// Resamples on which the estimate was defined.
+    pub defined: usize,
+    pub level: f64,
+    /// What was resampled: `runs` when the episodes name their runs, else `episodes`.
+    pub groups: &'static str,
+    pub percentile: IntervalReport,
+    /// `null` when BCa is undefined.
+    pub bca: Option<IntervalReport>,
+}
+
+/// An interval.
+#[derive(Debug, Serialize)]
+pub struct IntervalReport {
+    pub lower: f64,
+    pub upper: f64,
+}
+
+impl From<Interval> for IntervalReport {
+    fn from(i: Interval) -> IntervalReport {
+        IntervalReport {
+            lower: i.lower,
+            upper: i.upper,
+        }
+    }
+}
+
 fn json_report(
     args: &Args,
     file: &EpisodeFile,
     evaluation: &Evaluation,
     intervals: Option<&BootstrapIntervals>,
-) -> Value {
+) -> Result<String> {
     let d = &evaluation.diagnostics;
     let (estimate, undefined) = match evaluation.estimate {
-        Estimate::Value(v) => (json!(v), Value::Null),
-        Estimate::Undefined { reason } => (Value::Null, json!(reason.to_string())),
+        Estimate::Value(v) => (Some(v), None),
+        Estimate::Undefined { reason } => (None, Some(reason.to_string())),
     };
-    let interval = |i: Interval| json!({ "lower": i.lower, "upper": i.upper });
-    let mut report = json!({
-        "estimator": args.estimator.name(),
-        "state": args.state,
-        "estimate": estimate,
-        "undefined": undefined,
-        "episodes": file.episodes.len(),
-        "visiting": d.episodes,
-        "nonzero_weights": d.nonzero,
-        "effective_sample_size": d.effective_sample_size,
-        "max_weight_share": d.max_weight_share,
-    });
-    if let Some(b) = intervals {
-        report["bootstrap"] = json!({
-            "resamples": b.resamples,
-            "defined": b.defined,
-            "level": args.level,
-            "groups": if file.run_of.is_empty() { "episodes" } else { "runs" },
-            "percentile": interval(b.percentile),
-            "bca": b.bca.map(interval),
-        });
-    }
-    report
+    let report = OpeReport {
+        estimator: args.estimator.name(),
+        state: args.state.clone(),
+        estimate,
+        undefined,
+        episodes: file.episodes.len(),
+        visiting: d.episodes,
+        nonzero_weights: d.nonzero,
+        effective_sample_size: d.effective_sample_size,
+        max_weight_share: d.max_weight_share,
+        bootstrap: intervals.map(|b| BootstrapReport {
+            resamples: b.resamples,
+            defined: b.defined,
+            level: args.level,
+            groups: if file.run_of.is_empty() {
+                "episodes"
+            } else {
+                "runs"
+            },
+            percentile: b.percentile.into(),
+            bca: b.bca.map(IntervalReport::from),
+        }),
+    };
+    Ok(serde_json::to_string(&report)?)
 }

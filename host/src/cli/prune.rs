@@ -3,12 +3,42 @@
 use std::fmt::Write as _;
 
 use anyhow::Result;
-use serde_json::{json, Value};
+use serde::Serialize;
 
-use super::estimate::{
-    data_json, load, score_json, score_line, unsupported_json, write_data, DataArgs,
-};
-use crate::estimate::{prune, Evidence, Likelihood, Method};
+use super::estimate::{load, score_line, write_data, DataArgs};
+use super::json::{DataReport, ScoreReport, UnsupportedReport};
+use super::named;
+use crate::estimate::{prune, Evidence, Likelihood};
+use crate::estimator::Estimator;
+
+/// `pfsm prune --json`: the data read and every removal, best first.
+#[derive(Debug, Serialize)]
+pub struct PruneReport {
+    #[serde(flatten)]
+    pub data: DataReport,
+    /// The estimator that ranks the removals.
+    pub estimator: &'static str,
+    /// The likelihood the estimates use (`analyzer` for the analyzer's forms).
+    pub likelihood: &'static str,
+    pub removals: Vec<RemovalReport>,
+}
+
+/// One single-state removal.
+#[derive(Debug, Serialize)]
+pub struct RemovalReport {
+    /// 1 for the best estimated score.
+    pub rank: usize,
+    /// The behaviour state removed.
+    pub removed_state: u8,
+    /// The machine without it (AutoMoDe string).
+    pub target: String,
+    pub supported: bool,
+    /// Absent when supported.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub unsupported: Option<UnsupportedReport>,
+    /// Every estimator's score of the removal.
+    pub estimates: Vec<ScoreReport>,
+}
 
 /// Rank every single-state removal of the machine that ran by its estimated swarm score.
 #[derive(Debug, clap::Args)]
@@ -16,11 +46,12 @@ pub struct PruneArgs {
     #[command(flatten)]
     pub data: DataArgs,
     /// The estimator that ranks the removals (default: the one the reproduction found right
-    /// most often, see docs/estimators.md).
-    #[arg(long, value_enum, default_value_t = Method::BEST)]
-    pub estimator: Method,
+    /// most often, see docs/estimators.md). The analyzer's forms (`wis-analyzer`,
+    /// `pwis-analyzer`) imply `--likelihood analyzer`.
+    #[arg(long, value_parser = named::<Estimator>(&Estimator::NAMES), default_value_t = Estimator::BEST)]
+    pub estimator: Estimator,
     /// How the probability of a logged action is computed.
-    #[arg(long, value_enum, default_value_t = Likelihood::Exact)]
+    #[arg(long, value_parser = named::<Likelihood>(&Likelihood::NAMES), default_value_t = Likelihood::Exact)]
     pub likelihood: Likelihood,
 }
 
@@ -30,29 +61,38 @@ pub fn run(args: PruneArgs) -> Result<i32> {
     let evidence = Evidence::new(&data);
     let removals = prune(&evidence, args.likelihood, args.estimator);
     if args.data.json {
-        let mut report = data_json(&data);
-        report["estimator"] = json!(args.estimator.name());
-        report["likelihood"] = json!(args.likelihood.name());
-        report["removals"] = Value::Array(
-            removals
+        let report = PruneReport {
+            data: DataReport::new(&data),
+            estimator: args.estimator.name(),
+            likelihood: args
+                .estimator
+                .evaluated()
+                .1
+                .unwrap_or(args.likelihood)
+                .name(),
+            removals: removals
                 .iter()
                 .enumerate()
-                .map(|(rank, r)| {
-                    let mut v = json!({
-                        "rank": rank + 1,
-                        "removed_state": r.state,
-                        "target": r.target.machine.to_string(),
-                    });
-                    let e = &r.estimation;
-                    v["supported"] = json!(e.support.is_ok());
-                    if let Err(u) = &e.support {
-                        v["unsupported"] = unsupported_json(u);
-                    }
-                    v["estimates"] = Value::Array(e.estimates.iter().map(score_json).collect());
-                    v
+                .map(|(rank, r)| RemovalReport {
+                    rank: rank + 1,
+                    removed_state: r.state,
+                    target: r.target.machine.to_string(),
+                    supported: r.estimation.support.is_ok(),
+                    unsupported: r
+                        .estimation
+                        .support
+                        .as_ref()
+                        .err()
+                        .map(UnsupportedReport::new),
+                    estimates: r
+                        .estimation
+                        .estimates
+                        .iter()
+                        .map(ScoreReport::new)
+                        .collect(),
                 })
                 .collect(),
-        );
+        };
         println!("{}", serde_json::to_string_pretty(&report)?);
         return Ok(0);
     }

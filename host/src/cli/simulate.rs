@@ -190,26 +190,29 @@ pub fn run(args: SimulateArgs) -> Result<i32> {
     let results = results?;
     let summaries = campaign.summaries(&results);
     if args.json {
-        let machines: Vec<serde_json::Value> = campaign
+        let machines = campaign
             .machines
             .iter()
             .zip(&summaries)
             .enumerate()
-            .map(|(m, (machine, s))| {
-                let scores: Vec<f64> = results
+            .map(|(m, (machine, s))| MachineScores {
+                index: m,
+                machine: machine.to_string(),
+                summary: s,
+                scores: results
                     .iter()
                     .filter(|r| r.machine == m)
                     .map(|r| r.score)
-                    .collect();
-                serde_json::json!({
-                    "index": m, "machine": machine.to_string(), "summary": s, "scores": scores,
-                })
+                    .collect(),
             })
             .collect();
-        let mut doc = serde_json::json!({ "machines": machines });
-        if let Some(dir) = &args.out {
-            doc["manifest"] = serde_json::json!(dir.join(crate::campaign::MANIFEST));
-        }
+        let doc = SimulateReport {
+            machines,
+            manifest: args
+                .out
+                .as_ref()
+                .map(|dir| dir.join(crate::campaign::MANIFEST)),
+        };
         println!("{}", serde_json::to_string_pretty(&doc)?);
     } else {
         print!("{}", table(&campaign, &summaries, &results));
@@ -223,6 +226,28 @@ pub fn run(args: SimulateArgs) -> Result<i32> {
         }
     }
     Ok(0)
+}
+
+/// `pfsm simulate --json`: per machine, its score statistics and every run's score.
+#[derive(Debug, serde::Serialize)]
+pub struct SimulateReport<'a> {
+    pub machines: Vec<MachineScores<'a>>,
+    /// The manifest written; absent without `--out`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub manifest: Option<PathBuf>,
+}
+
+/// One machine's runs.
+#[derive(Debug, serde::Serialize)]
+pub struct MachineScores<'a> {
+    /// Its position in the campaign (run numbers `index · runs + i`).
+    pub index: usize,
+    /// The machine (AutoMoDe string).
+    pub machine: String,
+    /// Runs, min, median, max, mean and sd of its scores.
+    pub summary: &'a Summary,
+    /// Its runs' scores, in run order.
+    pub scores: Vec<f64>,
 }
 
 fn table(campaign: &Campaign, summaries: &[Summary], results: &[RunResult]) -> String {

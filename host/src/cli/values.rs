@@ -4,11 +4,44 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use anyhow::Result;
-use serde_json::{json, Value};
+use serde::Serialize;
 
-use super::estimate::{data_json, load, rewards_json, write_data, write_rewards, DataArgs};
-use crate::estimate::{behaviour_values, prune, Evidence, Likelihood, Method};
+use super::estimate::{load, write_data, write_rewards, DataArgs};
+use super::json::{DataReport, RewardsReport};
+use super::named;
+use crate::estimate::{behaviour_values, prune, Evidence, Likelihood};
+use crate::estimator::Estimator;
 use crate::report::OccupancyPlot;
+
+/// `pfsm values --json`: the data read, reward detection and what the data say about each state.
+#[derive(Debug, Serialize)]
+pub struct ValuesReport {
+    #[serde(flatten)]
+    pub data: DataReport,
+    pub rewards: RewardsReport,
+    /// The estimator of `score_without`.
+    pub estimator: &'static str,
+    pub states: Vec<StateValuesReport>,
+}
+
+/// One state of the machine that ran.
+#[derive(Debug, Serialize)]
+pub struct StateValuesReport {
+    pub state: u8,
+    /// Its behaviour's name.
+    pub behaviour: &'static str,
+    /// Episodes visiting it.
+    pub episodes: usize,
+    /// Its share of all robot-steps.
+    pub time_share: f64,
+    /// V_b and V_bp (the paper's Algorithm 1).
+    pub value: Option<f64>,
+    pub proportional_value: Option<f64>,
+    /// How often each of its transitions fired.
+    pub fired: Vec<u32>,
+    /// The estimated score of the machine without it.
+    pub score_without: Option<f64>,
+}
 
 /// Per state: episodes visiting it, time share, V_b and V_bp (the paper's Algorithm 1), how
 /// often each transition fired, and the estimated score of the machine without it.
@@ -18,8 +51,8 @@ pub struct ValuesArgs {
     pub data: DataArgs,
     /// The estimator of the score without each state (default: the one the reproduction found
     /// right most often).
-    #[arg(long, value_enum, default_value_t = Method::BEST)]
-    pub estimator: Method,
+    #[arg(long, value_parser = named::<Estimator>(&Estimator::NAMES), default_value_t = Estimator::BEST)]
+    pub estimator: Estimator,
     /// Also draw each state's share of control steps into FILE (.svg or .png).
     #[arg(long, value_name = "FILE")]
     pub plot: Option<PathBuf>,
@@ -43,26 +76,24 @@ pub fn run(args: ValuesArgs) -> Result<i32> {
         OccupancyPlot::new(values.iter().map(|v| (label(v.state), v.time_share))).save(path)?;
     }
     if args.data.json {
-        let mut report = data_json(&data);
-        report["rewards"] = rewards_json(&evidence.rewards);
-        report["estimator"] = json!(args.estimator.name());
-        report["states"] = Value::Array(
-            values
+        let report = ValuesReport {
+            data: DataReport::new(&data),
+            rewards: RewardsReport::new(&evidence.rewards),
+            estimator: args.estimator.name(),
+            states: values
                 .iter()
-                .map(|v| {
-                    json!({
-                        "state": v.state,
-                        "behaviour": data.machine.states()[v.state as usize].behaviour.name(),
-                        "episodes": v.episodes,
-                        "time_share": v.time_share,
-                        "value": v.value,
-                        "proportional_value": v.proportional,
-                        "fired": v.fired,
-                        "score_without": without(v.state),
-                    })
+                .map(|v| StateValuesReport {
+                    state: v.state,
+                    behaviour: data.machine.states()[v.state as usize].behaviour.name(),
+                    episodes: v.episodes,
+                    time_share: v.time_share,
+                    value: v.value,
+                    proportional_value: v.proportional,
+                    fired: v.fired.clone(),
+                    score_without: without(v.state),
                 })
                 .collect(),
-        );
+        };
         println!("{}", serde_json::to_string_pretty(&report)?);
         return Ok(0);
     }

@@ -10,10 +10,11 @@
 
 use super::beyond::resampled;
 use super::evidence::Evidence;
-use super::paper::{Estimation, Method};
+use super::paper::Estimation;
 use super::target::Target;
 use super::values::proportional_return;
 use super::Likelihood;
+use crate::estimator::Estimator;
 use crate::stats::{bootstrap_many, Bootstrap, BootstrapError, BootstrapIntervals};
 
 /// How the intervals are computed.
@@ -37,7 +38,7 @@ impl Default for IntervalSettings {
 /// One estimator's interval, or why it has none.
 #[derive(Clone, Debug, PartialEq)]
 pub struct EstimateInterval {
-    pub method: Method,
+    pub method: Estimator,
     pub interval: Result<BootstrapIntervals, String>,
 }
 
@@ -191,23 +192,24 @@ pub fn intervals(
             .as_ref()
             .map(|parts| resampled(evidence, parts, sample))
             .unwrap_or_default();
-        for (slot, method) in out.iter_mut().zip(Method::ALL) {
+        for (slot, method) in out.iter_mut().zip(Estimator::EVALUATED) {
             *slot = match method {
-                Method::Naive => Some(naive),
-                Method::Ois => mean_over_states(per_state[0]),
-                Method::Wis => mean_over_states(per_state[1]),
-                Method::Pwis => sum_over_states(per_state[2]),
-                Method::PwisPaper => sum_over_states(per_state[3]),
-                Method::EpisodeOis | Method::EpisodePdis => episode_ois,
-                Method::EpisodeWis => episode_wis,
-                Method::EpisodeCwpdis => episode_wis.filter(|_| uniform),
-                Method::Pdis => beyond.pdis,
-                Method::Cwpdis => beyond.cwpdis,
-                Method::Model => beyond.model,
-                Method::Dr => beyond.dr,
-                Method::Wdr => beyond.wdr,
+                Estimator::Naive => Some(naive),
+                Estimator::Ois => mean_over_states(per_state[0]),
+                Estimator::Wis => mean_over_states(per_state[1]),
+                Estimator::Pwis => sum_over_states(per_state[2]),
+                Estimator::PwisPaper => sum_over_states(per_state[3]),
+                Estimator::EpisodeOis | Estimator::EpisodePdis => episode_ois,
+                Estimator::EpisodeWis => episode_wis,
+                Estimator::EpisodeCwpdis => episode_wis.filter(|_| uniform),
+                Estimator::Pdis => beyond.pdis,
+                Estimator::Cwpdis => beyond.cwpdis,
+                Estimator::Model => beyond.model,
+                Estimator::Dr => beyond.dr,
+                Estimator::Wdr => beyond.wdr,
+                Estimator::WisAnalyzer | Estimator::PwisAnalyzer => None,
             };
-            let needs_support = !matches!(method, Method::Naive | Method::Model);
+            let needs_support = !matches!(method, Estimator::Naive | Estimator::Model);
             if needs_support && !supported {
                 *slot = None;
             }
@@ -218,8 +220,8 @@ pub fn intervals(
         level: settings.level,
         seed: settings.seed,
     };
-    let results = bootstrap_many(runs, Method::ALL.len(), statistic, &config)?;
-    Ok(Method::ALL
+    let results = bootstrap_many(runs, Estimator::EVALUATED.len(), statistic, &config)?;
+    Ok(Estimator::EVALUATED
         .iter()
         .zip(results)
         .map(|(&method, result)| {

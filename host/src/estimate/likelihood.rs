@@ -1,6 +1,7 @@
 //! The probability of a logged action under a machine: exact, or the original analyzer's model.
 
 use std::fmt;
+use std::str::FromStr;
 
 use pfsm_shared::observation::firing_probability;
 use pfsm_shared::{Action, Machine, Observation, TransitionDistribution};
@@ -27,7 +28,7 @@ impl Context {
 }
 
 /// How the probability of an action is computed.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
 pub enum Likelihood {
     /// AutoMoDe's semantics: random order, first success wins, P(stay) = Π(1 − q); steps where
     /// nothing fired count too.
@@ -39,6 +40,10 @@ pub enum Likelihood {
 }
 
 impl Likelihood {
+    /// The names [`FromStr`] accepts (those of [`Likelihood::name`]).
+    pub const NAMES: [&'static str; 2] = ["exact", "analyzer"];
+
+    /// The name on the command line and in `--json` outputs.
     pub fn name(self) -> &'static str {
         match self {
             Likelihood::Exact => "exact",
@@ -94,6 +99,28 @@ impl Likelihood {
 impl fmt::Display for Likelihood {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(self.name())
+    }
+}
+
+/// A string that names no likelihood.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("unknown likelihood `{given}` (one of: exact, analyzer)")]
+pub struct UnknownLikelihood {
+    /// The string given.
+    pub given: String,
+}
+
+impl FromStr for Likelihood {
+    type Err = UnknownLikelihood;
+
+    fn from_str(s: &str) -> Result<Likelihood, UnknownLikelihood> {
+        match s {
+            "exact" => Ok(Likelihood::Exact),
+            "analyzer" => Ok(Likelihood::Analyzer),
+            _ => Err(UnknownLikelihood {
+                given: s.to_owned(),
+            }),
+        }
     }
 }
 

@@ -35,14 +35,15 @@ pub mod rewards;
 mod target;
 mod values;
 
+pub use crate::estimator::Estimator;
 pub use beyond::{Beyond, BeyondError};
 pub use decisions::{
     ControlVariates, DecisionData, DecisionEpisode, DecisionEstimates, DecisionStep, DecisionSums,
 };
 pub use evidence::{EpisodeSummary, EpisodeWeights, Evidence, KeyProbabilities};
 pub use interval::{intervals, EstimateInterval, IntervalSettings};
-pub use likelihood::{Context, Likelihood, Unsupported};
-pub use paper::{estimate, evaluate, Estimation, Method, NoEstimate, ScoreEstimate, StateEstimate};
+pub use likelihood::{Context, Likelihood, UnknownLikelihood, Unsupported};
+pub use paper::{estimate, evaluate, Estimation, NoEstimate, ScoreEstimate, StateEstimate};
 pub use prune::{prune, Removal};
 pub use rewards::{Calibration, Rewards, RunRewards};
 pub use target::{Modification, Setting, Target, TargetError, Unobservable};

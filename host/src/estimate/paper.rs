@@ -9,91 +9,8 @@ use super::evidence::{EpisodeWeights, Evidence};
 use super::likelihood::{Likelihood, Unsupported};
 use super::target::{Target, Unobservable};
 use super::values::{behaviour_values, proportional_return, StateValues};
+use crate::estimator::Estimator;
 use crate::ope::{self, Diagnostics, Estimate, Evaluation, WeightedReturn};
-
-/// An estimator of the swarm score.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum)]
-pub enum Method {
-    /// The behaviour machine's mean score: assumes the change does nothing.
-    Naive,
-    /// Eq. 5 with ordinary importance-sampling state values.
-    Ois,
-    /// The paper's eq. 5: mean over states of v_t / v_b, times Ḡ_T.
-    Wis,
-    /// Eq. 6 with each state's proportional WIS value normalised over every episode (a
-    /// non-visitor adds its whole-episode weight to the denominator and 0 to the numerator):
-    /// the target equal to the behaviour gives naive exactly.
-    Pwis,
-    /// The paper's eq. 6 as written: each state averaged over its own visitors only.
-    PwisPaper,
-    /// Ordinary importance sampling of whole episodes' per-robot reward.
-    EpisodeOis,
-    /// Weighted importance sampling of whole episodes.
-    EpisodeWis,
-    /// Per-decision importance sampling (equals episode OIS with a terminal reward).
-    EpisodePdis,
-    /// Consistent weighted per-decision importance sampling.
-    EpisodeCwpdis,
-    /// Per-decision importance sampling of the per-robot, per-step rewards.
-    Pdis,
-    /// Consistent weighted per-decision importance sampling of the per-step rewards.
-    Cwpdis,
-    /// The world model: the target's expected deliveries, calibrated on the behaviour's.
-    Model,
-    /// Doubly robust (Jiang & Li 2016) with the model's values, centred on the behaviour.
-    Dr,
-    /// Weighted doubly robust (Thomas & Brunskill 2016), centred on the behaviour.
-    Wdr,
-}
-
-impl Method {
-    pub const ALL: [Method; 14] = [
-        Method::Naive,
-        Method::Ois,
-        Method::Wis,
-        Method::Pwis,
-        Method::PwisPaper,
-        Method::EpisodeOis,
-        Method::EpisodeWis,
-        Method::EpisodePdis,
-        Method::EpisodeCwpdis,
-        Method::Pdis,
-        Method::Cwpdis,
-        Method::Model,
-        Method::Dr,
-        Method::Wdr,
-    ];
-
-    /// The estimator `pfsm prune` and `pfsm values` use unless told otherwise: the one the
-    /// reproduction found closest to the truth most often (docs/estimators.md).
-    pub const BEST: Method = Method::Model;
-
-    /// The name on the command line.
-    pub fn name(self) -> &'static str {
-        match self {
-            Method::Naive => "naive",
-            Method::Ois => "ois",
-            Method::Wis => "wis",
-            Method::Pwis => "pwis",
-            Method::EpisodeOis => "episode-ois",
-            Method::EpisodeWis => "episode-wis",
-            Method::EpisodePdis => "episode-pdis",
-            Method::EpisodeCwpdis => "episode-cwpdis",
-            Method::PwisPaper => "pwis-paper",
-            Method::Pdis => "pdis",
-            Method::Cwpdis => "cwpdis",
-            Method::Model => "model",
-            Method::Dr => "dr",
-            Method::Wdr => "wdr",
-        }
-    }
-}
-
-impl fmt::Display for Method {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
 
 /// Why an estimator gives no number.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -133,7 +50,7 @@ impl fmt::Display for NoEstimate {
 /// One estimator's swarm score.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ScoreEstimate {
-    pub method: Method,
+    pub method: Estimator,
     pub score: Result<f64, NoEstimate>,
     /// The weights behind it (`None` for naive). For the per-state estimators: those of the
     /// target state with the smallest effective sample size, named in `weakest_state`.
@@ -176,15 +93,18 @@ pub struct Estimation {
     pub states: Vec<StateEstimate>,
     /// Target states never visited in the behaviour data (left out of eqs. 5 and 6).
     pub skipped_states: Vec<u8>,
-    /// One per [`Method`], in [`Method::ALL`] order.
+    /// One per [`Estimator`], in [`Estimator::EVALUATED`] order.
     pub estimates: Vec<ScoreEstimate>,
 }
 
 impl Estimation {
-    pub fn get(&self, method: Method) -> &ScoreEstimate {
-        &self.estimates[Method::ALL
+    /// The estimate of `estimator`. The analyzer's forms ([`Estimator::evaluated`]) give the
+    /// estimate of the estimator they are a form of, under this estimation's likelihood.
+    pub fn get(&self, estimator: Estimator) -> &ScoreEstimate {
+        let computed = estimator.evaluated().0;
+        &self.estimates[Estimator::EVALUATED
             .iter()
-            .position(|&m| m == method)
+            .position(|&m| m == computed)
             .unwrap_or_default()]
     }
 }
@@ -215,20 +135,25 @@ pub fn evaluate(evidence: &Evidence, target: &Target, likelihood: Likelihood) ->
 
     let scale = evidence.mean_robots;
     let mut estimates = vec![ScoreEstimate {
-        method: Method::Naive,
+        method: Estimator::Naive,
         score: Ok(evidence.mean_score),
         diagnostics: None,
         weakest_state: None,
     }];
-    for method in [Method::Ois, Method::Wis, Method::Pwis, Method::PwisPaper] {
+    for method in [
+        Estimator::Ois,
+        Estimator::Wis,
+        Estimator::Pwis,
+        Estimator::PwisPaper,
+    ] {
         estimates.push(per_state(method, &states, evidence.mean_reward, scale));
     }
     let episodes = episode_evaluations(evidence, &weights);
     for (method, evaluation) in [
-        (Method::EpisodeOis, &episodes.ois),
-        (Method::EpisodeWis, &episodes.wis),
-        (Method::EpisodePdis, &episodes.pdis),
-        (Method::EpisodeCwpdis, &episodes.cwpdis),
+        (Estimator::EpisodeOis, &episodes.ois),
+        (Estimator::EpisodeWis, &episodes.wis),
+        (Estimator::EpisodePdis, &episodes.pdis),
+        (Estimator::EpisodeCwpdis, &episodes.cwpdis),
     ] {
         estimates.push(ScoreEstimate {
             method,
@@ -247,11 +172,11 @@ pub fn evaluate(evidence: &Evidence, target: &Target, likelihood: Likelihood) ->
     };
     let more = beyond(evidence, target, &exact);
     for (method, score) in [
-        (Method::Pdis, more.pdis),
-        (Method::Cwpdis, more.cwpdis),
-        (Method::Model, more.model),
-        (Method::Dr, more.dr),
-        (Method::Wdr, more.wdr),
+        (Estimator::Pdis, more.pdis),
+        (Estimator::Cwpdis, more.cwpdis),
+        (Estimator::Model, more.model),
+        (Estimator::Dr, more.dr),
+        (Estimator::Wdr, more.wdr),
     ] {
         estimates.push(ScoreEstimate {
             method,
@@ -262,7 +187,7 @@ pub fn evaluate(evidence: &Evidence, target: &Target, likelihood: Likelihood) ->
     }
     if let Err(u) = support {
         for e in &mut estimates {
-            if !matches!(e.method, Method::Naive | Method::Model) {
+            if !matches!(e.method, Estimator::Naive | Estimator::Model) {
                 e.score = Err(NoEstimate::Unsupported(u));
             }
         }
@@ -337,18 +262,18 @@ fn state_estimates(
 
 /// Eq. 5 (OIS, WIS) or eq. 6 (PWIS) over the visited target states, as a swarm score.
 fn per_state(
-    method: Method,
+    method: Estimator,
     states: &[StateEstimate],
     mean_reward: f64,
     scale: f64,
 ) -> ScoreEstimate {
     let evaluation = |s: &StateEstimate| match method {
-        Method::Ois => s.ois,
-        Method::Pwis => s.pwis,
-        Method::PwisPaper => s.pwis_paper,
+        Estimator::Ois => s.ois,
+        Estimator::Pwis => s.pwis,
+        Estimator::PwisPaper => s.pwis_paper,
         _ => s.wis,
     };
-    let proportional = matches!(method, Method::Pwis | Method::PwisPaper);
+    let proportional = matches!(method, Estimator::Pwis | Estimator::PwisPaper);
     let weakest = states.iter().min_by(|a, b| {
         let ess = |s: &StateEstimate| evaluation(s).diagnostics.effective_sample_size;
         ess(a).total_cmp(&ess(b))

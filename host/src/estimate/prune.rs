@@ -2,8 +2,9 @@
 
 use super::evidence::Evidence;
 use super::likelihood::Likelihood;
-use super::paper::{evaluate, Estimation, Method};
+use super::paper::{evaluate, Estimation};
 use super::target::{Modification, Target};
+use crate::estimator::Estimator;
 
 /// One removal and its estimates (`estimation.support` says whether the data support it).
 #[derive(Clone, Debug, PartialEq)]
@@ -16,14 +17,17 @@ pub struct Removal {
 
 impl Removal {
     /// The removal's estimated score under `method`, if there is one.
-    pub fn score(&self, method: Method) -> Option<f64> {
+    pub fn score(&self, method: Estimator) -> Option<f64> {
         self.estimation.get(method).score.ok()
     }
 }
 
 /// Every single-state removal of the behaviour machine, best estimated score under `method`
 /// first; removals without an estimate last, in state order. Empty for a one-state machine.
-pub fn prune(evidence: &Evidence, likelihood: Likelihood, method: Method) -> Vec<Removal> {
+/// The analyzer's forms of `method` estimate under the analyzer's likelihood, whatever
+/// `likelihood` says ([`Estimator::evaluated`]).
+pub fn prune(evidence: &Evidence, likelihood: Likelihood, method: Estimator) -> Vec<Removal> {
+    let likelihood = method.evaluated().1.unwrap_or(likelihood);
     let n = evidence.behaviour.len();
     let mut removals: Vec<Removal> = (0..n as u8)
         .filter_map(|state| {

@@ -10,7 +10,6 @@ pub mod automode;
 use std::fs;
 use std::path::{Path, PathBuf};
 
-use anyhow::{bail, Context, Result};
 use pfsm_shared::trace::{
     encode_run, End, Header, RunRecord, Step, TraceWriter, FORMAT_VERSION, MAX_FRAME,
 };
@@ -25,6 +24,47 @@ pub const FIRINGS_KEY: &str = "firings";
 /// is then the probability of reaching its destination (a sum over the state's transitions that
 /// lead there).
 pub const DESTINATION_FIRINGS: &str = "destination";
+
+/// Why an import could not be written: what failed, on which run or file.
+#[derive(Debug, thiserror::Error)]
+pub enum ImportError {
+    #[error("nothing to import: no run")]
+    NoRun,
+    #[error("{} already holds dumps or a manifest: import into an empty directory", dir.display())]
+    Occupied { dir: PathBuf },
+    #[error("cannot list {}", dir.display())]
+    List {
+        dir: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("cannot create {}", dir.display())]
+    Create {
+        dir: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("cannot write {}", path.display())]
+    Write {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("cannot rename into {}", path.display())]
+    Rename {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// Run `run` does not fit the trace format (its message says which field).
+    #[error("cannot encode run {run}: {error}")]
+    Encode {
+        run: u32,
+        error: pfsm_shared::trace::EncodeError,
+    },
+    #[error(transparent)]
+    Manifest(#[from] serde_json::Error),
+}
 
 /// One imported run, ready to write.
 #[derive(Clone, Debug, PartialEq)]
@@ -52,12 +92,11 @@ pub fn run_dump(
     run: u32,
     imported: &ImportedRun,
     period_ms: u16,
-) -> Result<Vec<u8>> {
+) -> Result<Vec<u8>, ImportError> {
     let steps = imported.robots.first().map_or(0, Vec::len);
     let mut out = Vec::new();
     let mut frame = vec![0u8; 2 * MAX_FRAME];
-    let encode =
-        |e: pfsm_shared::trace::EncodeError| anyhow::anyhow!("cannot encode run {run}: {e}");
+    let encode = |error: pfsm_shared::trace::EncodeError| ImportError::Encode { run, error };
     for (robot, robot_steps) in imported.robots.iter().enumerate() {
         let robot = robot as u16;
         let mut writer = TraceWriter::new(robot).map_err(encode)?;
@@ -148,13 +187,16 @@ pub fn write(
     machine: &Machine,
     runs: &[ImportedRun],
     how: &Provenance,
-) -> Result<Vec<PathBuf>> {
+) -> Result<Vec<PathBuf>, ImportError> {
     if runs.is_empty() {
-        bail!("nothing to import: no run");
+        return Err(ImportError::NoRun);
     }
     if dir.exists() {
         let occupied = fs::read_dir(dir)
-            .with_context(|| format!("cannot list {}", dir.display()))?
+            .map_err(|source| ImportError::List {
+                dir: dir.to_owned(),
+                source,
+            })?
             .filter_map(|e| e.ok())
             .any(|e| {
                 let name = e.file_name();
@@ -162,10 +204,9 @@ pub fn write(
                 name == MANIFEST || name.ends_with(".bin")
             });
         if occupied {
-            bail!(
-                "{} already holds dumps or a manifest: import into an empty directory",
-                dir.display()
-            );
+            return Err(ImportError::Occupied {
+                dir: dir.to_owned(),
+            });
         }
     }
     let mut files: Vec<(PathBuf, Vec<u8>)> = Vec::with_capacity(runs.len() + 1);
@@ -176,7 +217,10 @@ pub fn write(
     let mut text = serde_json::to_string_pretty(&manifest(machine, runs, how))?;
     text.push('\n');
     files.push((dir.join(MANIFEST), text.into_bytes()));
-    fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    fs::create_dir_all(dir).map_err(|source| ImportError::Create {
+        dir: dir.to_owned(),
+        source,
+    })?;
     let temporary = |p: &Path| {
         let mut name = std::ffi::OsString::from(".");
         name.push(p.file_name().unwrap_or_default());
@@ -187,7 +231,7 @@ pub fn write(
     let result = files.iter().try_for_each(|(path, bytes)| {
         let tmp = temporary(path);
         written.push(tmp.clone());
-        fs::write(&tmp, bytes).with_context(|| format!("cannot write {}", tmp.display()))
+        fs::write(&tmp, bytes).map_err(|source| ImportError::Write { path: tmp, source })
     });
     if let Err(e) = result {
         for tmp in &written {
@@ -196,8 +240,10 @@ pub fn write(
         return Err(e);
     }
     for (path, _) in &files {
-        fs::rename(temporary(path), path)
-            .with_context(|| format!("cannot rename into {}", path.display()))?;
+        fs::rename(temporary(path), path).map_err(|source| ImportError::Rename {
+            path: path.clone(),
+            source,
+        })?;
     }
     Ok(files.into_iter().map(|(p, _)| p).collect())
 }

@@ -2,16 +2,16 @@
 //! one run share the arena and are not independent).
 
 use super::episode::Episodes;
-use super::estimate::{Estimator, Start};
+use super::estimate::{Start, Weighting};
 use crate::stats::{bootstrap, Bootstrap, BootstrapError, BootstrapIntervals};
 
-/// Percentile and BCa intervals of `estimator` from `start`, resampling `groups` (each a list of
+/// Percentile and BCa intervals of `weighting` from `start`, resampling `groups` (each a list of
 /// episode indices). Resamples on which the estimate is undefined are left out and counted.
 pub fn bootstrap_estimate(
     episodes: &Episodes,
     groups: &[Vec<usize>],
     start: Start,
-    estimator: Estimator,
+    weighting: Weighting,
     config: &Bootstrap,
 ) -> Result<BootstrapIntervals, BootstrapError> {
     let mut selection = Vec::with_capacity(episodes.len());
@@ -22,7 +22,7 @@ pub fn bootstrap_estimate(
         }
         episodes
             .evaluate_selection(&selection, start)
-            .get(estimator)
+            .get(weighting)
             .estimate
             .value()
     };

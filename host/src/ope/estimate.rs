@@ -18,9 +18,11 @@ use std::fmt;
 
 use super::episode::{sum, EpisodeRef, Episodes, Reward};
 
-/// An importance-sampling estimator.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, clap::ValueEnum)]
-pub enum Estimator {
+/// How the importance weights of the episodes combine into an estimate: the four estimators of
+/// [`crate::estimator::Estimator::WEIGHTED`] on generic episodes (the core's own view of them,
+/// named as those estimators are).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Weighting {
     /// Ordinary importance sampling.
     Ois,
     /// Weighted importance sampling.
@@ -31,8 +33,8 @@ pub enum Estimator {
     Cwpdis,
 }
 
-impl Estimator {
-    pub const ALL: [Estimator; 4] = [Self::Ois, Self::Wis, Self::Pdis, Self::Cwpdis];
+impl Weighting {
+    pub const ALL: [Weighting; 4] = [Self::Ois, Self::Wis, Self::Pdis, Self::Cwpdis];
 
     /// Lower-case name, as on the command line.
     pub fn name(self) -> &'static str {
@@ -45,7 +47,7 @@ impl Estimator {
     }
 }
 
-impl fmt::Display for Estimator {
+impl fmt::Display for Weighting {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(&self.name().to_uppercase())
     }
@@ -129,7 +131,7 @@ pub struct Diagnostics {
 /// An estimate with the diagnostics of the weights behind it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Evaluation {
-    pub estimator: Estimator,
+    pub weighting: Weighting,
     pub estimate: Estimate,
     pub diagnostics: Diagnostics,
 }
@@ -144,41 +146,41 @@ pub struct Evaluations {
 }
 
 impl Evaluations {
-    pub fn get(&self, estimator: Estimator) -> &Evaluation {
-        match estimator {
-            Estimator::Ois => &self.ois,
-            Estimator::Wis => &self.wis,
-            Estimator::Pdis => &self.pdis,
-            Estimator::Cwpdis => &self.cwpdis,
+    pub fn get(&self, weighting: Weighting) -> &Evaluation {
+        match weighting {
+            Weighting::Ois => &self.ois,
+            Weighting::Wis => &self.wis,
+            Weighting::Pdis => &self.pdis,
+            Weighting::Cwpdis => &self.cwpdis,
         }
     }
 
     fn undefined(reason: Undefined, diagnostics: Diagnostics) -> Self {
-        let each = |estimator| Evaluation {
-            estimator,
+        let each = |weighting| Evaluation {
+            weighting,
             estimate: Estimate::Undefined { reason },
             diagnostics,
         };
         Self {
-            ois: each(Estimator::Ois),
-            wis: each(Estimator::Wis),
-            pdis: each(Estimator::Pdis),
-            cwpdis: each(Estimator::Cwpdis),
+            ois: each(Weighting::Ois),
+            wis: each(Weighting::Wis),
+            pdis: each(Weighting::Pdis),
+            cwpdis: each(Weighting::Cwpdis),
         }
     }
 }
 
 /// Ordinary importance sampling from per-episode log weights and returns.
 pub fn ois(samples: &[WeightedReturn]) -> Evaluation {
-    weighted(samples, Estimator::Ois)
+    weighted(samples, Weighting::Ois)
 }
 
 /// Weighted importance sampling from per-episode log weights and returns.
 pub fn wis(samples: &[WeightedReturn]) -> Evaluation {
-    weighted(samples, Estimator::Wis)
+    weighted(samples, Weighting::Wis)
 }
 
-fn weighted(samples: &[WeightedReturn], estimator: Estimator) -> Evaluation {
+fn weighted(samples: &[WeightedReturn], weighting: Weighting) -> Evaluation {
     let mut whole = Sums::EMPTY;
     for sample in samples {
         if sample.log_weight.is_nan()
@@ -186,7 +188,7 @@ fn weighted(samples: &[WeightedReturn], estimator: Estimator) -> Evaluation {
             || !sample.ret.is_finite()
         {
             return Evaluation {
-                estimator,
+                weighting,
                 estimate: Estimate::Undefined {
                     reason: Undefined::InvalidInput,
                 },
@@ -204,13 +206,13 @@ fn weighted(samples: &[WeightedReturn], estimator: Estimator) -> Evaluation {
         Estimate::Undefined {
             reason: Undefined::ZeroWeights,
         }
-    } else if estimator == Estimator::Ois {
+    } else if weighting == Weighting::Ois {
         scaled_mean(&whole, samples.len())
     } else {
         Estimate::Value(whole.wr / whole.w)
     };
     Evaluation {
-        estimator,
+        weighting,
         estimate,
         diagnostics,
     }
@@ -458,17 +460,17 @@ fn evaluate_segments(segments: &[Segment], start: Start) -> Evaluations {
         }
     }
 
-    let evaluation = |estimator, estimate| Evaluation {
-        estimator,
+    let evaluation = |weighting, estimate| Evaluation {
+        weighting,
         estimate,
         diagnostics,
     };
     Evaluations {
-        ois: evaluation(Estimator::Ois, scaled_mean(&whole, n)),
-        wis: evaluation(Estimator::Wis, Estimate::Value(whole.wr / whole.w)),
-        pdis: evaluation(Estimator::Pdis, scaled_mean(&per_decision, n)),
+        ois: evaluation(Weighting::Ois, scaled_mean(&whole, n)),
+        wis: evaluation(Weighting::Wis, Estimate::Value(whole.wr / whole.w)),
+        pdis: evaluation(Weighting::Pdis, scaled_mean(&per_decision, n)),
         cwpdis: evaluation(
-            Estimator::Cwpdis,
+            Weighting::Cwpdis,
             if cwpdis_defined {
                 Estimate::Value(cwpdis)
             } else {

@@ -12,7 +12,7 @@ mod symbols;
 pub use bootstrap::bootstrap_estimate;
 pub use episode::{EpisodeError, EpisodeRef, Episodes, Policy, Step};
 pub use estimate::{
-    ois, wis, Diagnostics, Estimate, Estimator, Evaluation, Evaluations, Start, Undefined,
-    WeightedReturn,
+    ois, wis, Diagnostics, Estimate, Evaluation, Evaluations, Start, Undefined, WeightedReturn,
+    Weighting,
 };
 pub use symbols::Symbols;

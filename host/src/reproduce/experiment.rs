@@ -1,92 +1,13 @@
 //! Truth, estimates and errors of the modified machines.
 
-use anyhow::Result;
 use serde::Serialize;
 
 use super::modifications::Modified;
 use super::{Progress, Settings};
 use crate::campaign::Campaign;
-use crate::estimate::{
-    evaluate, intervals, Evidence, IntervalSettings, Likelihood, Method, Target,
-};
+use crate::estimate::{evaluate, intervals, Evidence, IntervalSettings, Likelihood, Target};
+pub use crate::estimator::Estimator;
 use crate::stats::mann_whitney;
-
-/// The estimators compared: the paper's three (PWIS both as the paper writes eq. 6 and
-/// normalised over every episode), the original analyzer's WIS and PWIS (the script ported,
-/// [`crate::analyzer`]), OIS, and the estimators beyond the paper: the model, and the doubly
-/// robust DR and WDR.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
-pub enum Estimator {
-    Naive,
-    Wis,
-    Pwis,
-    PwisPaper,
-    WisAnalyzer,
-    PwisAnalyzer,
-    Ois,
-    Model,
-    Dr,
-    Wdr,
-}
-
-impl Estimator {
-    pub const ALL: [Estimator; 10] = [
-        Estimator::Naive,
-        Estimator::Wis,
-        Estimator::Pwis,
-        Estimator::PwisPaper,
-        Estimator::WisAnalyzer,
-        Estimator::PwisAnalyzer,
-        Estimator::Ois,
-        Estimator::Model,
-        Estimator::Dr,
-        Estimator::Wdr,
-    ];
-
-    /// The estimators of the paper (and its analyzer), against which the new ones are tested.
-    pub const PAPER: [Estimator; 7] = [
-        Estimator::Naive,
-        Estimator::Wis,
-        Estimator::Pwis,
-        Estimator::PwisPaper,
-        Estimator::WisAnalyzer,
-        Estimator::PwisAnalyzer,
-        Estimator::Ois,
-    ];
-
-    /// The estimators beyond the paper.
-    pub const NEW: [Estimator; 3] = [Estimator::Model, Estimator::Dr, Estimator::Wdr];
-
-    pub fn name(self) -> &'static str {
-        match self {
-            Estimator::Naive => "Naive",
-            Estimator::Wis => "WIS",
-            Estimator::Pwis => "PWIS",
-            Estimator::PwisPaper => "PWIS-paper",
-            Estimator::WisAnalyzer => "WIS-analyzer",
-            Estimator::PwisAnalyzer => "PWIS-analyzer",
-            Estimator::Ois => "OIS",
-            Estimator::Model => "Model",
-            Estimator::Dr => "DR",
-            Estimator::Wdr => "WDR",
-        }
-    }
-
-    fn method(self) -> (Method, Likelihood) {
-        match self {
-            Estimator::Naive => (Method::Naive, Likelihood::Exact),
-            Estimator::Wis => (Method::Wis, Likelihood::Exact),
-            Estimator::Pwis => (Method::Pwis, Likelihood::Exact),
-            Estimator::PwisPaper => (Method::PwisPaper, Likelihood::Exact),
-            Estimator::WisAnalyzer => (Method::Wis, Likelihood::Analyzer),
-            Estimator::PwisAnalyzer => (Method::PwisPaper, Likelihood::Analyzer),
-            Estimator::Ois => (Method::Ois, Likelihood::Exact),
-            Estimator::Model => (Method::Model, Likelihood::Exact),
-            Estimator::Dr => (Method::Dr, Likelihood::Exact),
-            Estimator::Wdr => (Method::Wdr, Likelihood::Exact),
-        }
-    }
-}
 
 /// One estimator's estimate of one modified machine's swarm score.
 #[derive(Clone, Debug, Serialize)]
@@ -113,7 +34,7 @@ pub fn estimates(
         Ok(t) => t,
         Err(e) => {
             let why = format!("no target: {e}");
-            return Estimator::ALL
+            return Estimator::COMPARED
                 .iter()
                 .map(|&estimator| Estimated {
                     estimator,
@@ -141,13 +62,13 @@ pub fn estimates(
             intervals(evidence, &target, &exact, &settings).ok()
         })
         .flatten();
-    Estimator::ALL
+    Estimator::COMPARED
         .iter()
         .map(|&estimator| {
-            let (method, likelihood) = estimator.method();
-            if likelihood == Likelihood::Analyzer {
+            let (method, likelihood) = estimator.evaluated();
+            if likelihood == Some(Likelihood::Analyzer) {
                 let score = match &analyzer {
-                    Ok((_, e)) if method == Method::Wis => Ok(e.wis),
+                    Ok((_, e)) if method == Estimator::Wis => Ok(e.wis),
                     Ok((_, e)) => Ok(e.pwis),
                     Err(why) => Err(why.to_string()),
                 };
@@ -187,7 +108,7 @@ pub fn simulate(
     settings: &Settings,
     stage: &str,
     progress: &dyn Progress,
-) -> Result<Vec<Vec<f64>>> {
+) -> Result<Vec<Vec<f64>>, crate::campaign::CampaignError> {
     if machines.is_empty() {
         return Ok(Vec::new());
     }

@@ -163,21 +163,85 @@ fn modified_machines(cases: &[results::Case], indices: &[usize]) -> Vec<pfsm_sha
         .collect()
 }
 
+/// Why the reproduction stopped: what failed, and on which file, design or stage.
+#[derive(Debug, thiserror::Error)]
+pub enum ReproduceError {
+    #[error("cannot create {}", path.display())]
+    CreateDir {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("cannot clear {}", path.display())]
+    ClearDir {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("cannot read {}", path.display())]
+    Read {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("cannot write {}", path.display())]
+    Write {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// Line `line` of the `--fsms` file is not a machine.
+    #[error("{}:{line}: {error}", path.display())]
+    Machine {
+        path: PathBuf,
+        line: usize,
+        error: Box<pfsm_shared::ConfigError>,
+    },
+    #[error("{} holds no machine", path.display())]
+    NoMachine { path: PathBuf },
+    /// No candidate has enough active states to be studied.
+    #[error(
+        "no machine has {states} active states (a state is active with ≥ {}% of the robot-steps)",
+        share * 100.0
+    )]
+    NoSubject { states: usize, share: f64 },
+    #[error("cannot read the behaviour data")]
+    Behaviour(#[source] crate::episode::LoadError),
+    #[error("search space")]
+    Space(#[source] crate::design::SpaceError),
+    /// Design run `design` failed (its message says why).
+    #[error("design {design}: {error}")]
+    Design {
+        design: u32,
+        error: Box<crate::design::DesignError<crate::design::SimulatorError>>,
+    },
+    #[error(transparent)]
+    DesignOutput(#[from] crate::design::output::OutputError),
+    #[error(transparent)]
+    Simulator(#[from] crate::design::SimulatorError),
+    #[error(transparent)]
+    Campaign(#[from] crate::campaign::CampaignError),
+    #[error(transparent)]
+    Encode(#[from] serde_json::Error),
+    #[error(transparent)]
+    Figure(#[from] crate::report::FigureError),
+}
+
 /// Runs the whole reproduction and writes its outputs into `settings.out`.
 pub fn run(
     settings: &Settings,
     quick: bool,
     progress: &dyn Progress,
-) -> anyhow::Result<results::Report> {
-    use anyhow::{bail, Context};
-
+) -> Result<results::Report, ReproduceError> {
     use crate::estimate::Evidence;
     use modifications::Kind;
     use results::Case;
 
     let start = std::time::Instant::now();
-    std::fs::create_dir_all(&settings.out)
-        .with_context(|| format!("cannot create {}", settings.out.display()))?;
+    std::fs::create_dir_all(&settings.out).map_err(|source| ReproduceError::CreateDir {
+        path: settings.out.clone(),
+        source,
+    })?;
     let seeds = settings.seeds();
 
     // 1. Machines and behaviour data.
@@ -200,11 +264,10 @@ pub fn run(
     };
     let subjects = subjects::select(candidates, settings, progress)?;
     if subjects.is_empty() {
-        bail!(
-            "no machine has {} active states (a state is active with ≥ {}% of the robot-steps)",
-            settings.min_active_states,
-            settings.active_share * 100.0
-        );
+        return Err(ReproduceError::NoSubject {
+            states: settings.min_active_states,
+            share: settings.active_share,
+        });
     }
     progress.note(&format!("{} machines selected", subjects.len()));
 

@@ -13,12 +13,12 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result};
 use serde::Serialize;
 
 use super::experiment::{normalized_squared_error, Estimated, Estimator, Screening};
 use super::modifications::{Kind, Modified};
 use super::subjects::Subject;
+use super::ReproduceError;
 use crate::campaign::{summarise, Summary};
 use crate::csv_text::CsvText;
 use crate::report::{BoxPlot, Group, Panel};
@@ -34,7 +34,7 @@ pub struct Case {
     /// Scores of its truth runs (none for variations screened out).
     pub truth: Option<Summary>,
     pub estimates: Vec<Estimated>,
-    /// Normalized squared error of each estimator, in [`Estimator::ALL`] order (`None`: no
+    /// Normalized squared error of each estimator, in [`Estimator::COMPARED`] order (`None`: no
     /// estimate, or no truth).
     pub errors: Vec<Option<f64>>,
     /// Whether each estimator's interval holds the true mean (`None`: no interval or truth).
@@ -131,7 +131,7 @@ pub struct ExperimentResult {
     pub strict: Comparison,
     pub fallback: Comparison,
     pub paper: Comparison,
-    /// Per estimator ([`Estimator::ALL`] order): machines with an interval, and the share of
+    /// Per estimator ([`Estimator::COMPARED`] order): machines with an interval, and the share of
     /// them whose interval holds the truth.
     pub coverage: Vec<(usize, Option<f64>)>,
     /// Per estimator: the mean over machines of the Spearman correlation between its estimates
@@ -148,7 +148,7 @@ fn compare(blocks: &[Vec<f64>], defined: &[usize]) -> Comparison {
     } else {
         None
     };
-    let rows = Estimator::ALL
+    let rows = Estimator::COMPARED
         .iter()
         .enumerate()
         .map(|(i, &estimator)| {
@@ -181,7 +181,7 @@ fn compare(blocks: &[Vec<f64>], defined: &[usize]) -> Comparison {
 pub fn experiment(kind: Kind, cases: &[Case]) -> ExperimentResult {
     let of_kind: Vec<&Case> = cases.iter().filter(|c| c.modified.kind == kind).collect();
     let studied: Vec<&Case> = of_kind.iter().copied().filter(|c| c.studied()).collect();
-    let defined: Vec<usize> = (0..Estimator::ALL.len())
+    let defined: Vec<usize> = (0..Estimator::COMPARED.len())
         .map(|i| studied.iter().filter(|c| c.errors[i].is_some()).count())
         .collect();
     let strict: Vec<Vec<f64>> = studied
@@ -204,7 +204,7 @@ pub fn experiment(kind: Kind, cases: &[Case]) -> ExperimentResult {
             Some(c.errors.iter().map(|e| e.unwrap_or(zero)).collect())
         })
         .collect();
-    let coverage = (0..Estimator::ALL.len())
+    let coverage = (0..Estimator::COMPARED.len())
         .map(|i| {
             let held: Vec<bool> = studied.iter().filter_map(|c| c.covered[i]).collect();
             let n = held.len();
@@ -216,7 +216,7 @@ pub fn experiment(kind: Kind, cases: &[Case]) -> ExperimentResult {
         .collect();
     let subjects: std::collections::BTreeSet<usize> =
         studied.iter().map(|c| c.modified.subject).collect();
-    let spearman_rows = (0..Estimator::ALL.len())
+    let spearman_rows = (0..Estimator::COMPARED.len())
         .map(|i| {
             let rhos: Vec<f64> = subjects
                 .iter()
@@ -242,7 +242,7 @@ pub fn experiment(kind: Kind, cases: &[Case]) -> ExperimentResult {
         generated: of_kind.len(),
         studied: studied.len(),
         // In the strict view every estimator estimated every block.
-        strict: compare(&strict, &vec![strict.len(); Estimator::ALL.len()]),
+        strict: compare(&strict, &vec![strict.len(); Estimator::COMPARED.len()]),
         fallback: compare(&fallback, &defined),
         paper: compare(&paper, &defined),
         coverage,
@@ -311,7 +311,7 @@ impl Report {
                     let _ = writeln!(
                         s,
                         "| {} | {} | {} | {} | {} |",
-                        r.estimator.name(),
+                        r.estimator.column(),
                         r.defined,
                         number(r.median_error),
                         number(r.mean_error),
@@ -352,13 +352,13 @@ impl Report {
                 "| estimator | intervals | coverage of the truth | machines | mean Spearman ρ |"
             );
             let _ = writeln!(s, "|---|---|---|---|---|");
-            for (i, est) in Estimator::ALL.iter().enumerate() {
+            for (i, est) in Estimator::COMPARED.iter().enumerate() {
                 let (n, cov) = e.coverage[i];
                 let (m, rho) = e.spearman[i];
                 let _ = writeln!(
                     s,
                     "| {} | {n} | {} | {m} | {} |",
-                    est.name(),
+                    est.column(),
                     cov.map(|c| format!("{:.1}%", 100.0 * c))
                         .unwrap_or_else(|| "–".into()),
                     rho.map(|r| format!("{r:.3}")).unwrap_or_else(|| "–".into())
@@ -449,7 +449,7 @@ impl Report {
                     .filter(|r| r.mean_rank.is_some_and(|x| (x - top).abs() < 1e-9))
                     .map(|r| r.estimator)
                     .collect();
-                let names: Vec<&str> = best.iter().map(|e| e.name()).collect();
+                let names: Vec<&str> = best.iter().map(|e| e.column()).collect();
                 let mut line = format!(
                     "  {view}: {} {} the best mean rank ({top:.2}) over {} machines; the estimators differ {}significantly (Friedman p = {:.3e})",
                     names.join(" and "),
@@ -462,8 +462,11 @@ impl Report {
                     for est in [Estimator::Wis, Estimator::Pwis] {
                         if let Some(a) = rank(est) {
                             let verdict = if a < n { "beats" } else { "does not beat" };
-                            let _ =
-                                write!(line, "; {} {verdict} naive ({a:.2} vs {n:.2})", est.name());
+                            let _ = write!(
+                                line,
+                                "; {} {verdict} naive ({a:.2} vs {n:.2})",
+                                est.column()
+                            );
                         }
                     }
                 }
@@ -476,7 +479,7 @@ impl Report {
                 let _ = writeln!(
                     s,
                     "{line}. The paper found {} best here, significantly: {}.",
-                    paper_best.name(),
+                    paper_best.column(),
                     if held {
                         "this held"
                     } else {
@@ -507,7 +510,7 @@ impl Report {
                 let _ = writeln!(s, "  {}: too few machines to say.", e.kind.title());
                 continue;
             };
-            let i = Estimator::ALL
+            let i = Estimator::COMPARED
                 .iter()
                 .position(|&x| x == best.estimator)
                 .unwrap_or(0);
@@ -521,7 +524,7 @@ impl Report {
                  estimates {} of {} machines, its 95% interval held the truth in {} of {} cases ({}), \
                  mean Spearman ρ {}; Friedman p = {}.",
                 e.kind.title(),
-                best.estimator.name(),
+                best.estimator.column(),
                 best.mean_rank.unwrap_or(f64::NAN),
                 naive.mean_rank.unwrap_or(f64::NAN),
                 number(best.median_error),
@@ -542,10 +545,10 @@ impl Report {
                     s,
                     "  Trust {} in both experiments on these numbers; where its interval is wide, \
                      simulate before deciding.",
-                    first.name()
+                    first.column()
                 );
             } else {
-                let names: Vec<&str> = winners.iter().map(|w| w.name()).collect();
+                let names: Vec<&str> = winners.iter().map(|w| w.column()).collect();
                 let _ = writeln!(
                     s,
                     "  The best estimator depends on the change: {} (in experiment order).",
@@ -583,7 +586,7 @@ impl Report {
                         .iter()
                         .enumerate()
                         .map(|(i, r)| Group {
-                            label: r.estimator.name().to_owned(),
+                            label: r.estimator.column().to_owned(),
                             values: blocks.iter().map(|b| b[i]).collect(),
                             note: r.mean_rank.map(|x| format!("rank {x:.2}")),
                         })
@@ -612,9 +615,9 @@ impl Report {
         .iter()
         .map(|s| s.to_string())
         .collect();
-        for e in Estimator::ALL {
+        for e in Estimator::COMPARED {
             for suffix in ["", "_error", "_ess", "_lo", "_hi"] {
-                header.push(format!("{}{suffix}", e.name()));
+                header.push(format!("{}{suffix}", e.column()));
             }
         }
         header.push("machine".into());
@@ -679,12 +682,13 @@ impl Report {
     }
 
     /// Writes every output into `dir`; returns the files written.
-    pub fn write(&self, dir: &Path) -> Result<Vec<PathBuf>> {
+    pub fn write(&self, dir: &Path) -> Result<Vec<PathBuf>, ReproduceError> {
         let mut written = Vec::new();
-        let mut put = |name: &str, bytes: &[u8]| -> Result<()> {
+        let mut put = |name: &str, bytes: &[u8]| -> Result<(), ReproduceError> {
             let path = dir.join(name);
-            std::fs::write(&path, bytes)
-                .with_context(|| format!("cannot write {}", path.display()))?;
+            if let Err(source) = std::fs::write(&path, bytes) {
+                return Err(ReproduceError::Write { path, source });
+            }
             written.push(path);
             Ok(())
         };

@@ -6,11 +6,10 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{bail, Context, Result};
 use pfsm_shared::{Machine, MAX_STATES};
 use serde::Serialize;
 
-use super::{Progress, Settings};
+use super::{Progress, ReproduceError, Settings};
 use crate::campaign::Campaign;
 use crate::episode::{self, Dataset};
 use crate::estimate::Evidence;
@@ -45,14 +44,14 @@ impl Subject {
     }
 
     /// Reads the behaviour data back.
-    pub fn load(&self) -> Result<Dataset> {
+    pub fn load(&self) -> Result<Dataset, ReproduceError> {
         load(&self.dumps)
     }
 }
 
 /// Decodes run dumps into one data set ([`episode::load`], with the stage's context).
-pub fn load(dumps: &[PathBuf]) -> Result<Dataset> {
-    episode::load(dumps).context("cannot read the behaviour data")
+pub fn load(dumps: &[PathBuf]) -> Result<Dataset, ReproduceError> {
+    episode::load(dumps).map_err(ReproduceError::Behaviour)
 }
 
 /// Share of robot-steps in each state of the machine that produced `evidence`.
@@ -90,7 +89,7 @@ pub fn select(
     candidates: Vec<Candidate>,
     settings: &Settings,
     progress: &dyn Progress,
-) -> Result<Vec<Subject>> {
+) -> Result<Vec<Subject>, ReproduceError> {
     progress.stage("measuring active states", candidates.len() as u64);
     let mut measured = Vec::new();
     for c in candidates {
@@ -124,21 +123,28 @@ pub fn select(
 }
 
 /// Reads machines from a file, one AutoMoDe string per line (blank lines and `#` comments skipped).
-pub fn read_machines(path: &Path) -> Result<Vec<(usize, Machine)>> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+pub fn read_machines(path: &Path) -> Result<Vec<(usize, Machine)>, ReproduceError> {
+    let text = std::fs::read_to_string(path).map_err(|source| ReproduceError::Read {
+        path: path.to_owned(),
+        source,
+    })?;
     let mut out = Vec::new();
     for (i, line) in text.lines().enumerate() {
         let line = line.trim();
         if line.is_empty() || line.starts_with('#') {
             continue;
         }
-        let m = pfsm_shared::parse(line)
-            .map_err(|e| anyhow::anyhow!("{}:{}: {e}", path.display(), i + 1))?;
+        let m = pfsm_shared::parse(line).map_err(|error| ReproduceError::Machine {
+            path: path.to_owned(),
+            line: i + 1,
+            error: Box::new(error),
+        })?;
         out.push((i + 1, m));
     }
     if out.is_empty() {
-        bail!("{} holds no machine", path.display());
+        return Err(ReproduceError::NoMachine {
+            path: path.to_owned(),
+        });
     }
     Ok(out)
 }
@@ -148,7 +154,7 @@ pub fn from_machines(
     path: &Path,
     settings: &Settings,
     progress: &dyn Progress,
-) -> Result<Vec<Candidate>> {
+) -> Result<Vec<Candidate>, ReproduceError> {
     let machines = read_machines(path)?;
     let campaign = Campaign {
         machines: machines.iter().map(|(_, m)| m.clone()).collect(),
@@ -183,20 +189,25 @@ pub fn from_machines(
 /// Candidates from design runs, as in the paper: every machine the designs evaluated at least
 /// `min_runs` times, with (the first `max_runs` of) those evaluations' dumps as behaviour data.
 /// Design run d writes its whole output folder to `OUT/design-d`.
-pub fn from_design(settings: &Settings, progress: &dyn Progress) -> Result<Vec<Candidate>> {
+pub fn from_design(
+    settings: &Settings,
+    progress: &dyn Progress,
+) -> Result<Vec<Candidate>, ReproduceError> {
     use crate::design::output::{self, DesignInfo};
     use crate::design::{
         design, DesignSettings, Progress as DesignProgress, Simulator, Space, SpaceConfig,
     };
 
-    let space = Space::new(SpaceConfig::CHOCOLATE_6S).context("search space")?;
+    let space = Space::new(SpaceConfig::CHOCOLATE_6S).map_err(ReproduceError::Space)?;
     let config = settings.run_config();
     let mut candidates = Vec::new();
     for d in 0..settings.design_runs {
         let dir = settings.out.join(format!("design-{d}"));
         if dir.exists() {
-            std::fs::remove_dir_all(&dir)
-                .with_context(|| format!("cannot clear {}", dir.display()))?;
+            std::fs::remove_dir_all(&dir).map_err(|source| ReproduceError::ClearDir {
+                path: dir.clone(),
+                source,
+            })?;
         }
         output::prepare(&dir)?;
         let simulator = Simulator::with_dumps(config.clone(), &dir)?;
@@ -224,7 +235,10 @@ pub fn from_design(settings: &Settings, progress: &dyn Progress) -> Result<Vec<C
                 done = evaluations_used;
             }
         })
-        .map_err(|e| anyhow::anyhow!("design {d}: {e}"))?;
+        .map_err(|error| ReproduceError::Design {
+            design: d,
+            error: Box::new(error),
+        })?;
         let info = DesignInfo {
             mission: "foraging",
             space: "chocolate-6s",
