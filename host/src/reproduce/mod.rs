@@ -228,6 +228,16 @@ pub enum ReproduceError {
     Encode(#[from] serde_json::Error),
     #[error(transparent)]
     Figure(#[from] crate::report::FigureError),
+    /// The folder given to reanalyse does not hold a reproduction's `results.json`.
+    #[error("{} is not a reproduction's results.json", path.display())]
+    NotResults {
+        path: PathBuf,
+        #[source]
+        source: serde_json::Error,
+    },
+    /// The earlier reproduction does not match what today's rules regenerate from it.
+    #[error("{}: {what}", path.display())]
+    Reanalyse { path: PathBuf, what: String },
 }
 
 /// Runs the whole reproduction and writes its outputs into `settings.out`.

@@ -9,14 +9,13 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{bail, Context, Result};
 use serde::Deserialize;
 
 use super::experiment::{self, Screening};
 use super::modifications::{self, Kind};
 use super::results::{self, Case, Report};
 use super::subjects::Subject;
-use super::{Progress, Settings};
+use super::{Progress, ReproduceError, Settings};
 use crate::campaign::Summary;
 use crate::estimate::Evidence;
 
@@ -58,20 +57,32 @@ struct EarlierCase {
 
 /// Re-estimates every case of the reproduction in `earlier` and writes the outputs into `out`
 /// (which may be `earlier` itself; the designs and dumps are not copied).
-pub fn reanalyse(earlier: &Path, out: &Path, progress: &dyn Progress) -> Result<Report> {
+pub fn reanalyse(
+    earlier: &Path,
+    out: &Path,
+    progress: &dyn Progress,
+) -> Result<Report, ReproduceError> {
     let start = std::time::Instant::now();
     let path = earlier.join("results.json");
-    let text = std::fs::read_to_string(&path)
-        .with_context(|| format!("cannot read {}", path.display()))?;
-    let old: Earlier = serde_json::from_str(&text)
-        .with_context(|| format!("{} is not a reproduction's results.json", path.display()))?;
+    let text = std::fs::read_to_string(&path).map_err(|source| ReproduceError::Read {
+        path: path.clone(),
+        source,
+    })?;
+    let old: Earlier =
+        serde_json::from_str(&text).map_err(|source| ReproduceError::NotResults {
+            path: path.clone(),
+            source,
+        })?;
+    let fail = |what: String| ReproduceError::Reanalyse {
+        path: path.clone(),
+        what,
+    };
     if old.subject_truths.len() != old.subjects.len() {
-        bail!(
-            "{}: {} studied machines but {} fresh-run truths",
-            path.display(),
+        return Err(fail(format!(
+            "{} studied machines but {} fresh-run truths",
             old.subjects.len(),
             old.subject_truths.len()
-        );
+        )));
     }
     let settings = if old.quick {
         Settings::quick(out.to_path_buf(), old.seed)
@@ -85,16 +96,12 @@ pub fn reanalyse(earlier: &Path, out: &Path, progress: &dyn Progress) -> Result<
         .enumerate()
         .map(|(i, s)| {
             if s.index != i {
-                bail!(
-                    "{}: studied machine {i} has index {}",
-                    path.display(),
-                    s.index
-                );
+                return Err(fail(format!("studied machine {i} has index {}", s.index)));
             }
             let machine = s
                 .machine
                 .parse()
-                .map_err(|e| anyhow::anyhow!("{}: studied machine {i}: {e}", path.display()))?;
+                .map_err(|e| fail(format!("studied machine {i}: {e}")))?;
             Ok(Subject {
                 index: s.index,
                 machine,
@@ -105,15 +112,13 @@ pub fn reanalyse(earlier: &Path, out: &Path, progress: &dyn Progress) -> Result<
                 active_states: s.active_states,
             })
         })
-        .collect::<Result<_>>()?;
+        .collect::<Result<_, ReproduceError>>()?;
 
     progress.stage("re-estimating", subjects.len() as u64);
     let mut cases: Vec<Case> = Vec::new();
     let mut stored = old.cases.into_iter();
     for s in &subjects {
-        let data = s
-            .load()
-            .with_context(|| format!("studied machine {} ({})", s.index, s.origin))?;
+        let data = s.load()?;
         let evidence = Evidence::new(&data);
         let history = crate::analyzer::History::from_dataset(&data);
         let modified = modifications::prunings(s.index, &s.machine)
@@ -125,26 +130,20 @@ pub fn reanalyse(earlier: &Path, out: &Path, progress: &dyn Progress) -> Result<
             ));
         for m in modified {
             let Some(before) = stored.next() else {
-                bail!(
-                    "{}: fewer cases than the reproduction's rules generate (machine {}, {})",
-                    path.display(),
-                    s.index,
-                    m.label
-                );
+                return Err(fail(format!(
+                    "fewer cases than the reproduction's rules generate (machine {}, {})",
+                    s.index, m.label
+                )));
             };
             if before.subject != m.subject
                 || before.label != m.label
                 || before.machine != m.machine.to_string()
             {
-                bail!(
-                    "{}: case of machine {} `{}` does not match the regenerated `{}` of machine \
-                     {}: the file comes from another version of the modification rules",
-                    path.display(),
-                    before.subject,
-                    before.label,
-                    m.label,
-                    m.subject
-                );
+                return Err(fail(format!(
+                    "case of machine {} `{}` does not match the regenerated `{}` of machine {}: \
+                     the file comes from another version of the modification rules",
+                    before.subject, before.label, m.label, m.subject
+                )));
             }
             let estimates = experiment::estimates(
                 &evidence,
@@ -163,14 +162,15 @@ pub fn reanalyse(earlier: &Path, out: &Path, progress: &dyn Progress) -> Result<
         progress.tick();
     }
     if let Some(extra) = stored.next() {
-        bail!(
-            "{}: more cases than the reproduction's rules generate (machine {}, {})",
-            path.display(),
-            extra.subject,
-            extra.label
-        );
+        return Err(fail(format!(
+            "more cases than the reproduction's rules generate (machine {}, {})",
+            extra.subject, extra.label
+        )));
     }
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    std::fs::create_dir_all(out).map_err(|source| ReproduceError::CreateDir {
+        path: out.to_path_buf(),
+        source,
+    })?;
     let experiments = [Kind::Pruning, Kind::Variation]
         .into_iter()
         .map(|k| results::experiment(k, &cases))
