@@ -192,7 +192,9 @@ impl Campaign {
             })
             .collect();
         serde_json::json!({
-            "mission": "foraging",
+            "mission": c.mission.kind.name(),
+            "rab_range_m": c.mission.rab_range,
+            "light_intensity": c.mission.light.map_or(0.0, |l| l.intensity),
             "robots": c.mission.robots,
             "steps": c.mission.steps,
             "control_period_ms": pfsm_shared::robot::CONTROL_PERIOD_MS,

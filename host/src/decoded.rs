@@ -57,6 +57,17 @@ pub enum DecodedRecord {
         robots: u16,
         steps: u32,
     },
+    /// The mission record: which mission the run was measured on, with its sensor settings.
+    Mission {
+        mission: &'static str,
+        rab_range: f32,
+        light_intensity: f32,
+        wheel_noise: f32,
+        proximity_noise: f32,
+        light_noise: f32,
+        ground_noise: f32,
+        packet_loss: f32,
+    },
 }
 
 impl From<&Record> for DecodedRecord {
@@ -100,8 +111,34 @@ impl From<&Record> for DecodedRecord {
                 robots: r.robots,
                 steps: r.steps,
             },
+            Record::Mission(m) => Self::Mission {
+                mission: m.mission.name(),
+                rab_range: m.rab_range,
+                light_intensity: m.light_intensity,
+                wheel_noise: m.wheel_noise,
+                proximity_noise: m.proximity_noise,
+                light_noise: m.light_noise,
+                ground_noise: m.ground_noise,
+                packet_loss: m.packet_loss,
+            },
         }
     }
+}
+
+/// A mission record's settings as `key=value` words.
+pub fn mission_settings(m: &pfsm_shared::trace::MissionRecord) -> String {
+    format!(
+        "mission={} rab_range={} light_intensity={} wheel_noise={} proximity_noise={} \
+         light_noise={} ground_noise={} packet_loss={}",
+        m.mission,
+        m.rab_range,
+        m.light_intensity,
+        m.wheel_noise,
+        m.proximity_noise,
+        m.light_noise,
+        m.ground_noise,
+        m.packet_loss
+    )
 }
 
 /// Name of a device: `ground`, `range-and-bearing`, `proximity`, `wheels` or `unknown-N`.

@@ -1,7 +1,9 @@
 //! Episodes: one robot in one run, assembled from the records of run dumps.
 //!
-//! A run dump holds every robot's records (header, steps, faults, overflows, end) and the run
-//! record with the swarm's score. An episode is only usable when its trace is complete and is a
+//! A run dump holds every robot's records (header, steps, faults, overflows, end), the run
+//! record with the swarm's score and the mission record with the mission it was measured on (a
+//! dump without one, written before missions were recorded, is foraging). A data set holds one
+//! mission: a dump of another is refused. An episode is only usable when its trace is complete and is a
 //! path its own machine could have produced; anything else is excluded and counted, never
 //! patched, because a missing step would silently change the importance weight.
 
@@ -9,7 +11,9 @@ use std::collections::BTreeMap;
 use std::fmt;
 use std::path::{Path, PathBuf};
 
-use pfsm_shared::trace::{DamageReport, Decoder, End, Header, Overflow, Record, RunRecord, Step};
+use pfsm_shared::trace::{
+    DamageReport, Decoder, End, Header, MissionRecord, Overflow, Record, RunRecord, Step,
+};
 use pfsm_shared::{firing_probability, Action, Machine, State};
 
 /// One robot in one run: the steps it logged and the score of its swarm.
@@ -186,6 +190,15 @@ pub enum LoadError {
     },
     /// A dump with two run records.
     SecondRunRecord { path: PathBuf },
+    /// A dump with two mission records.
+    SecondMissionRecord { path: PathBuf },
+    /// A dump measured on another mission, or with other settings, than the first one read.
+    MissionMismatch {
+        path: PathBuf,
+        first: PathBuf,
+        expected: Box<MissionRecord>,
+        found: Box<MissionRecord>,
+    },
     /// A run record claims no robots, so the per-robot reward F / n is undefined.
     NoRobots { path: PathBuf, run: u32 },
     /// The same robot of the same run appears twice.
@@ -233,6 +246,36 @@ impl fmt::Display for LoadError {
             LoadError::SecondRunRecord { path } => {
                 write!(f, "{}: a second run record in one dump", path.display())
             }
+            LoadError::SecondMissionRecord { path } => {
+                write!(f, "{}: a second mission record in one dump", path.display())
+            }
+            LoadError::MissionMismatch {
+                path,
+                first,
+                expected,
+                found,
+            } if expected.mission != found.mission => write!(
+                f,
+                "{}: a run of the {} mission, but {} is a run of the {} mission; \
+                 estimate each mission from its own dumps",
+                path.display(),
+                found.mission,
+                first.display(),
+                expected.mission
+            ),
+            LoadError::MissionMismatch {
+                path,
+                first,
+                expected,
+                found,
+            } => write!(
+                f,
+                "{}: a {} run with other settings ({found:?}) than {} ({expected:?}); \
+                 estimate each setting from its own dumps",
+                path.display(),
+                found.mission,
+                first.display()
+            ),
             LoadError::NoRobots { path, run } => {
                 write!(f, "{}: run {run} has 0 robots", path.display())
             }
@@ -284,9 +327,22 @@ pub struct Dataset {
     /// `"firings": "destination"`): a firing's probability is then that of reaching its
     /// destination, summed over the state's transitions that lead there.
     pub destination_firings: bool,
+    /// The mission every run was measured on, with its settings.
+    pub mission: MissionRecord,
+}
+
+/// The mission of a dump without a mission record: foraging, the only mission before the
+/// record existed, with its scenario's settings.
+pub fn unrecorded_mission() -> MissionRecord {
+    sim_hal::Mission::foraging().record()
 }
 
 impl Dataset {
+    /// How the mission's reward events show in a robot's trace.
+    pub fn reward_detector(&self) -> sim_hal::RewardDetector {
+        sim_hal::Mission::of(self.mission.mission).reward_detector()
+    }
+
     /// Mean swarm score over the runs.
     pub fn mean_score(&self) -> f64 {
         self.runs.iter().map(|r| r.score).sum::<f64>() / self.runs.len() as f64
@@ -328,6 +384,8 @@ pub struct DatasetBuilder {
     machine: Option<Machine>,
     episodes: BTreeMap<(u32, u16), (Episode, PathBuf)>,
     runs: BTreeMap<u32, (RunRecord, PathBuf)>,
+    /// The mission of the first run read, and its dump.
+    mission: Option<(MissionRecord, PathBuf)>,
     excluded: Vec<Excluded>,
     dumps: Vec<DumpReport>,
 }
@@ -350,9 +408,9 @@ impl DatasetBuilder {
     pub fn add_bytes(&mut self, path: &Path, bytes: &[u8]) -> Result<(), LoadError> {
         // Streamed: records are large (a header holds a machine), so they are not collected.
         let mut decoder = Decoder::new(bytes);
-        let (streams, run_record) = read_streams(path, &mut decoder)?;
+        let (streams, run_record, mission) = read_streams(path, &mut decoder)?;
         let damage = decoder.finish();
-        self.add_streams(path, streams, run_record, &damage)
+        self.add_streams(path, streams, (run_record, mission), &damage)
     }
 
     /// Adds the decoded records of the dump at `path` with the decoder's damage report (the path
@@ -363,15 +421,15 @@ impl DatasetBuilder {
         records: impl IntoIterator<Item = Record>,
         damage: &DamageReport,
     ) -> Result<(), LoadError> {
-        let (streams, run_record) = read_streams(path, records)?;
-        self.add_streams(path, streams, run_record, damage)
+        let (streams, run_record, mission) = read_streams(path, records)?;
+        self.add_streams(path, streams, (run_record, mission), damage)
     }
 
     fn add_streams(
         &mut self,
         path: &Path,
         streams: BTreeMap<u16, Stream>,
-        run_record: Option<RunRecord>,
+        (run_record, mission): (Option<RunRecord>, Option<MissionRecord>),
         damage: &DamageReport,
     ) -> Result<(), LoadError> {
         let mut report = DumpReport {
@@ -394,6 +452,21 @@ impl DatasetBuilder {
                 .map(|h| h.run)
         });
         report.run = run;
+        if run_record.is_some() || mission.is_some() {
+            let mission = mission.unwrap_or_else(unrecorded_mission);
+            match &self.mission {
+                None => self.mission = Some((mission, path.to_path_buf())),
+                Some((expected, first)) if *expected != mission => {
+                    return Err(LoadError::MissionMismatch {
+                        path: path.to_path_buf(),
+                        first: first.clone(),
+                        expected: Box::new(*expected),
+                        found: Box::new(mission),
+                    })
+                }
+                Some(_) => {}
+            }
+        }
         if let Some(record) = run_record {
             if record.robots == 0 {
                 return Err(LoadError::NoRobots {
@@ -502,19 +575,31 @@ impl DatasetBuilder {
             excluded: self.excluded,
             dumps: self.dumps,
             destination_firings: false,
+            mission: self
+                .mission
+                .map_or_else(unrecorded_mission, |(mission, _)| mission),
         })
     }
 }
 
-/// Sorts the records of one dump into per-robot streams, and finds its run record.
+/// Sorts the records of one dump into per-robot streams, and finds its run and mission records.
 fn read_streams(
     path: &Path,
     records: impl IntoIterator<Item = Record>,
-) -> Result<(BTreeMap<u16, Stream>, Option<RunRecord>), LoadError> {
+) -> Result<DumpRecords, LoadError> {
     let mut streams: BTreeMap<u16, Stream> = BTreeMap::new();
     let mut run_record: Option<RunRecord> = None;
+    let mut mission_record: Option<MissionRecord> = None;
     for record in records {
         match record {
+            Record::Mission(mission) => {
+                if mission_record.is_some() {
+                    return Err(LoadError::SecondMissionRecord {
+                        path: path.to_path_buf(),
+                    });
+                }
+                mission_record = Some(mission);
+            }
             Record::Run(run) => {
                 if run_record.is_some() {
                     return Err(LoadError::SecondRunRecord {
@@ -545,8 +630,15 @@ fn read_streams(
             Record::End { robot, end } => streams.entry(robot).or_default().end = Some(end),
         }
     }
-    Ok((streams, run_record))
+    Ok((streams, run_record, mission_record))
 }
+
+/// A dump's robot streams, run record and mission record.
+type DumpRecords = (
+    BTreeMap<u16, Stream>,
+    Option<RunRecord>,
+    Option<MissionRecord>,
+);
 
 /// Checks that a stream is complete and that its machine could have produced it.
 fn check(

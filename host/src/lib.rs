@@ -11,6 +11,7 @@
 //! | [`dump`] | trace dumps on disk: reading, damage summaries, assembling run dumps |
 //! | [`episode`] | per-robot episodes and run rewards from decoded dumps |
 //! | [`estimate`] | every estimator of a modified machine's score: the paper's, per-step rewards, the world model, doubly robust, bootstrap intervals |
+//! | [`fidelity`] | this simulator against ARGoS3: reference tables, Pearson's r, distances in ARGoS sds |
 //! | [`import`] | AutoMoDe's own execution traces as the project's run dumps |
 //! | `mcap_export` | a dump as an MCAP file for Foxglove (feature `mcap`, on by default) |
 //! | [`ope`] | the generic off-policy evaluation core |
@@ -27,6 +28,7 @@ pub mod design;
 pub mod dump;
 pub mod episode;
 pub mod estimate;
+pub mod fidelity;
 pub mod import;
 #[cfg(feature = "mcap")]
 pub mod mcap_export;

@@ -25,6 +25,8 @@ enum Commands {
     Simulate(cli::simulate::SimulateArgs),
     /// Design a machine by iterated F-Race on simulated runs; write its result and every run.
     Design(cli::design::DesignArgs),
+    /// Compare this simulator's scores with ARGoS3's on a reference table of machines.
+    Fidelity(cli::fidelity::FidelityArgs),
     /// Decode a trace dump into JSON lines or CSV; damage is summarised on stderr.
     Decode(cli::decode::Args),
     /// Turn other tools' traces (AutoMoDe's) into run dumps and a manifest.
@@ -72,6 +74,7 @@ fn main() -> ExitCode {
         Commands::Fsm(args) => cli::fsm::run(args).map(|code| code as u8),
         Commands::Simulate(args) => cli::simulate::run(args).map(|code| code as u8),
         Commands::Design(args) => cli::design::run(args).map(|code| code as u8),
+        Commands::Fidelity(args) => cli::fidelity::run(args).map(|code| code as u8),
         Commands::Decode(args) => cli::decode::run(args).map(|code| code as u8),
         Commands::Import(args) => cli::import::run(args).map(|code| code as u8),
         Commands::Run(args) => cli::run::run(args).map(|code| code as u8),

@@ -263,6 +263,19 @@ pub fn write_mcap<W: Write + Seek>(
                 let time = channels.time(robot, end.steps);
                 (events, time, serde_json::to_vec(&message)?)
             }
+            Record::Mission(m) => {
+                let metadata = crate::decoded::mission_settings(&m)
+                    .split(' ')
+                    .filter_map(|w| w.split_once('='))
+                    .map(|(k, v)| (k.to_owned(), v.to_owned()))
+                    .collect();
+                writer.write_metadata(&mcap::records::Metadata {
+                    name: "mission".into(),
+                    metadata,
+                })?;
+                counts.metadata += 1;
+                continue;
+            }
             Record::Run(r) => {
                 let message = RunMessage {
                     run: r.run,

@@ -106,6 +106,7 @@ fn dataset(machine: &Machine, episodes: &[Vec<Step>]) -> Dataset {
         excluded: Vec::new(),
         dumps: Vec::new(),
         destination_firings: false,
+        mission: pfsm_host::episode::unrecorded_mission(),
     }
 }
 

@@ -1,12 +1,15 @@
-//! Robot-steps per second and real-time factor of a whole foraging run (20 robots, 120 s) with the
-//! firmware's controller in the loop through the simulated HAL, on one core.
+//! Robot-steps per second and real-time factor of a whole run (20 robots, 120 s) with the
+//! firmware's controller in the loop through the simulated HAL, on one core: foraging, then the
+//! same machines on aggregation and grid exploration, side by side.
 //!
-//! `cargo bench -p sim-hal --bench swarm`
+//! `cargo bench -p sim-hal --bench swarm` (`SWARM_BENCH_MISSION=aggregation` with
+//! `SWARM_BENCH_COUNT` counts that mission's runs instead of foraging's).
 
 use std::hint::black_box;
 use std::time::Instant;
 
 use pfsm_shared::parse;
+use pfsm_shared::trace::MissionKind;
 use sim_hal::{record, replay, run, Mission, Mode, RunConfig};
 
 const CANONICAL: &str = "--nstates 2 --s0 0 --rwm0 5 --n0 1 --n0x0 0 --c0x0 0 --p0x0 0.54 --s1 2 --n1 1 --n1x0 0 --c1x0 2 --p1x0 0.12";
@@ -15,10 +18,14 @@ const BUSY: &str = "--nstates 4 --s0 0 --rwm0 4 --n0 2 --n0x0 0 --c0x0 0 --p0x0 
 
 /// Best of several batches, so that other load on the machine shows as little as possible.
 fn measure(label: &str, machine: &str, mode: Mode) {
+    measure_on(MissionKind::Foraging, label, machine, mode);
+}
+
+fn measure_on(kind: MissionKind, label: &str, machine: &str, mode: Mode) {
     let m = parse(machine).expect("valid machine");
     let config = RunConfig {
         mode,
-        ..RunConfig::new(Mission::foraging())
+        ..RunConfig::new(Mission::of(kind))
     };
     for seed in 0..3 {
         black_box(run(&m, &config, 0, seed).expect("run"));
@@ -32,7 +39,7 @@ fn measure(label: &str, machine: &str, mode: Mode) {
         }
         best = best.min(start.elapsed().as_secs_f64());
     }
-    let mission = Mission::foraging();
+    let mission = Mission::of(kind);
     let per_run = best / runs as f64;
     let robot_steps = (mission.robots as u64 * mission.steps as u64) as f64;
     let simulated = mission.steps as f64 / 10.0;
@@ -80,7 +87,11 @@ fn measure_firmware_alone(label: &str, machine: &str) {
 /// counted (subtract a run of `SWARM_BENCH_COUNT=0`, which only records).
 fn count_only(runs: u64) {
     let m = parse(CANONICAL).expect("valid machine");
-    let config = RunConfig::new(Mission::foraging());
+    let kind = std::env::var("SWARM_BENCH_MISSION")
+        .ok()
+        .map(|name| MissionKind::from_name(&name).expect("a mission name"))
+        .unwrap_or_default();
+    let config = RunConfig::new(Mission::of(kind));
     if std::env::var_os("SWARM_BENCH_REPLAY").is_some() {
         let recordings: Vec<_> = (0..runs.max(1))
             .map(|seed| record(&m, &config, 0, seed).expect("run").1)
@@ -119,4 +130,10 @@ fn main() {
         Mode::Direct,
     );
     measure_firmware_alone("firmware and devices alone, canonical   ", CANONICAL);
+    for kind in MissionKind::ALL {
+        for (name, machine) in [("canonical", CANONICAL), ("4-state  ", BUSY)] {
+            let label = format!("{:<16} firmware in the loop, {name}", kind.name());
+            measure_on(kind, &label, machine, Mode::Firmware);
+        }
+    }
 }

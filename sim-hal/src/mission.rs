@@ -1,13 +1,16 @@
 //! A mission as data: arena, floor, light, swarm, placement, run length, score rule and noise.
 //!
-//! Physics and sensors read only this description, so a new AutoMoDe mission (aggregation, grid
-//! exploration, ...) is a new constructor and, if its objective is new, a new [`ScoreRule`] variant.
+//! Physics and sensors read only this description, so a mission (foraging, aggregation, grid
+//! exploration) is a constructor and, if its objective is new, a [`ScoreRule`] variant; how to add
+//! one is in `docs/missions.md`.
 
 use crate::arena::Arena;
 use crate::floor::{Floor, Patch, Shape, BLACK, GREY, WHITE};
 use crate::geometry::{ArenaVector as _, Vec2};
 use crate::model::ProximityRays;
 use core::fmt;
+use pfsm_shared::robot::{BODY_RADIUS, RAB_RANGE};
+use pfsm_shared::trace::{MissionKind, MissionRecord};
 
 /// A point light source.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -38,6 +41,37 @@ pub enum ScoreRule {
     /// After every step, robots in id order: inside a source → carrying; else inside the nest while
     /// carrying → score + 1, no longer carrying.
     Foraging { sources: Vec<Shape>, nest: Shape },
+    /// After every step, one point per robot whose centre is inside `target` (its edge included).
+    Aggregation { target: Shape },
+    /// A square of `cells` × `cells` cells centred on the origin, cell index
+    /// ⌊cells · (x / `extent` + ½)⌋ per axis, each with an age. After every step: the cells holding
+    /// a robot centre are reset to 0, the sum of all ages is added to an objective, every age
+    /// grows by 1. Score = −objective / 100.
+    GridExploration { cells: u8, extent: f32 },
+}
+
+impl ScoreRule {
+    /// The smallest difference two scores can have: one object, one robot-step, or the grid's
+    /// 1/100 of an age (accuracy measures divide by |score| floored at it).
+    pub fn resolution(&self) -> f64 {
+        match self {
+            ScoreRule::Foraging { .. } | ScoreRule::Aggregation { .. } => 1.0,
+            ScoreRule::GridExploration { .. } => 0.01,
+        }
+    }
+
+    /// The grid cell (column, row) of a point, or `None` outside the grid (grid exploration only).
+    #[inline]
+    pub fn cell_of(&self, p: Vec2) -> Option<(u8, u8)> {
+        let ScoreRule::GridExploration { cells, extent } = *self else {
+            return None;
+        };
+        let index = |v: f32| {
+            let i = (cells as f32 * (v / extent + 0.5)).floor();
+            (0.0..cells as f32).contains(&i).then_some(i as u8)
+        };
+        Some((index(p.x)?, index(p.y)?))
+    }
 }
 
 /// Noise levels of the ARGoS e-puck model, as the AutoMoDe scenarios set them.
@@ -88,6 +122,38 @@ pub struct Mission {
     pub noise: Noise,
     /// Where the proximity rays are cast (see [`ProximityRays`]).
     pub proximity_rays: ProximityRays,
+    /// Which mission this is, for the dumps' mission records.
+    pub kind: MissionKind,
+    /// Range-and-bearing range between robot centres, metres (at most [`RAB_RANGE`]).
+    pub rab_range: f32,
+}
+
+/// The part of a convex polygon where `normal · p ≤ limit` (Sutherland–Hodgman, one edge).
+fn clip(polygon: &[Vec2], normal: Vec2, limit: f32) -> Vec<Vec2> {
+    let mut out = Vec::with_capacity(polygon.len() + 1);
+    for (i, &a) in polygon.iter().enumerate() {
+        let b = polygon[(i + 1) % polygon.len()];
+        let (da, db) = (a.dot(&normal) - limit, b.dot(&normal) - limit);
+        if da <= 0.0 {
+            out.push(a);
+        }
+        if (da < 0.0) != (db < 0.0) && da != db {
+            out.push(a + (b - a) * (da / (da - db)));
+        }
+    }
+    out
+}
+
+/// Area of a simple polygon (shoelace; positive counter-clockwise).
+fn area(polygon: &[Vec2]) -> f32 {
+    let n = polygon.len();
+    (0..n)
+        .map(|i| {
+            let (a, b) = (polygon[i], polygon[(i + 1) % n]);
+            a.x * b.y - b.x * a.y
+        })
+        .sum::<f32>()
+        / 2.0
 }
 
 /// Most walls an arena may have (sensors keep the walls within reach as a 64-bit set).
@@ -97,6 +163,15 @@ pub const MAX_WALLS: usize = 64;
 pub const FORAGING_STEPS: u32 = 1200;
 
 impl Mission {
+    /// The mission of that name, with its scenario's settings.
+    pub fn of(kind: MissionKind) -> Self {
+        match kind {
+            MissionKind::Foraging => Mission::foraging(),
+            MissionKind::Aggregation => Mission::aggregation(),
+            MissionKind::GridExploration => Mission::grid_exploration(),
+        }
+    }
+
     /// Foraging with two sources (Francesca et al.; `ForagingTwoSpotsLoopFunc`).
     pub fn foraging() -> Self {
         let sources = vec![
@@ -142,7 +217,117 @@ impl Mission {
             score: ScoreRule::Foraging { sources, nest },
             noise: Noise::ARGOS,
             proximity_rays: ProximityRays::Argos,
+            kind: MissionKind::Foraging,
+            rab_range: RAB_RANGE,
         }
+    }
+
+    /// Aggregation with ambient cues (Results-Transferability, experiment 1): a black disc of
+    /// 0.3 m at (0, 0.6) that scores, a white one at (0, −0.6) under the light as a cue; the
+    /// range-and-bearing board reaches 0.5 m. Score: robot-steps on the black disc.
+    pub fn aggregation() -> Self {
+        let target = Shape::Disc {
+            centre: Vec2::new(0.0, 0.6),
+            radius: 0.3,
+        };
+        let cue = Shape::Disc {
+            centre: Vec2::new(0.0, -0.6),
+            radius: 0.3,
+        };
+        Mission {
+            floor: Floor {
+                background: GREY,
+                patches: vec![
+                    Patch {
+                        shape: target,
+                        grey: BLACK,
+                    },
+                    Patch {
+                        shape: cue,
+                        grey: WHITE,
+                    },
+                ],
+            },
+            score: ScoreRule::Aggregation { target },
+            kind: MissionKind::Aggregation,
+            rab_range: 0.5,
+            ..Mission::foraging()
+        }
+    }
+
+    /// Grid exploration (Results-Transferability, experiment 1): a grey floor, the light off, the
+    /// range-and-bearing board reaching 0.5 m; the score is minus the cells' ages summed over the
+    /// run, over 100 (see [`ScoreRule::GridExploration`]).
+    pub fn grid_exploration() -> Self {
+        Mission {
+            floor: Floor {
+                background: GREY,
+                patches: Vec::new(),
+            },
+            light: None,
+            score: ScoreRule::GridExploration {
+                cells: 10,
+                extent: 2.50001,
+            },
+            kind: MissionKind::GridExploration,
+            rab_range: 0.5,
+            ..Mission::foraging()
+        }
+    }
+
+    /// The mission and settings a dump records.
+    pub fn record(&self) -> MissionRecord {
+        MissionRecord {
+            mission: self.kind,
+            rab_range: self.rab_range,
+            light_intensity: self.light.map_or(0.0, |l| l.intensity),
+            wheel_noise: self.noise.wheel_std,
+            proximity_noise: self.noise.proximity,
+            light_noise: self.noise.light,
+            ground_noise: self.noise.ground,
+            packet_loss: self.noise.rab_loss,
+        }
+    }
+
+    /// The grid cells no robot centre can enter: the cells that do not meet the arena's inside
+    /// shrunk by a body radius (none for missions without a grid). Exact for convex arenas (the
+    /// cell is clipped by every wall's half-plane).
+    pub fn unreachable_cells(&self) -> Vec<(u8, u8)> {
+        let ScoreRule::GridExploration { cells, extent } = self.score else {
+            return Vec::new();
+        };
+        let side = extent / cells as f32;
+        let mut out = Vec::new();
+        for row in 0..cells {
+            for column in 0..cells {
+                let x0 = -extent / 2.0 + column as f32 * side;
+                let y0 = -extent / 2.0 + row as f32 * side;
+                let mut polygon = vec![
+                    Vec2::new(x0, y0),
+                    Vec2::new(x0 + side, y0),
+                    Vec2::new(x0 + side, y0 + side),
+                    Vec2::new(x0, y0 + side),
+                ];
+                for wall in &self.arena.walls {
+                    let r = &wall.rect;
+                    // Inside: n·p ≤ n·c − half thickness − body radius.
+                    let limit = r.centre.dot(&r.normal) - r.half_thickness - BODY_RADIUS;
+                    polygon = clip(&polygon, r.normal, limit);
+                }
+                if area(&polygon) <= 0.0 {
+                    out.push((column, row));
+                }
+            }
+        }
+        out
+    }
+
+    /// What the unreachable cells cost a run however the robots move: each adds 0 + 1 + … +
+    /// (steps − 1) to the objective, so the score is at most minus this (0 without a grid).
+    pub fn unreachable_cost(&self) -> f64 {
+        let cells = self.unreachable_cells().len() as u64;
+        let steps = self.steps as u64;
+        (cells * steps * (steps - 1) / 2) as f64 / 100.0
     }
 
     /// Checks that every number is usable; says which one is not.
@@ -213,6 +398,19 @@ impl Mission {
                     return Err(E::BadScoreRegion);
                 }
             }
+            ScoreRule::Aggregation { target } => {
+                if !target.is_valid() {
+                    return Err(E::BadScoreRegion);
+                }
+            }
+            ScoreRule::GridExploration { cells, extent } => {
+                if *cells == 0 || !(extent.is_finite() && *extent > 0.0) {
+                    return Err(E::BadScoreRegion);
+                }
+            }
+        }
+        if !(self.rab_range.is_finite() && self.rab_range > 0.0 && self.rab_range <= RAB_RANGE) {
+            return Err(E::BadRabRange);
         }
         let n = &self.noise;
         let levels = [n.wheel_std, n.proximity, n.light, n.ground];
@@ -240,6 +438,8 @@ pub enum MissionError {
     BadPlacement,
     BadScoreRegion,
     BadNoise,
+    /// Range-and-bearing range not in (0, [`RAB_RANGE`]].
+    BadRabRange,
 }
 
 impl fmt::Display for MissionError {
@@ -272,7 +472,10 @@ impl fmt::Display for MissionError {
             MissionError::BadPlacement => {
                 write!(f, "placement has a bad centre/radius or zero trials")
             }
-            MissionError::BadScoreRegion => write!(f, "score rule has a bad region"),
+            MissionError::BadScoreRegion => write!(f, "score rule has a bad region or grid"),
+            MissionError::BadRabRange => {
+                write!(f, "range-and-bearing range is not in (0, {RAB_RANGE}] m")
+            }
             MissionError::BadNoise => write!(
                 f,
                 "noise levels must be finite and ≥ 0, packet loss in [0, 1]"

@@ -18,6 +18,9 @@ pub enum RewardDetector {
     /// One object delivered when the floor has been black (a source) and later becomes white
     /// (the nest), as [`ScoreRule::Foraging`] scores it. Memory 1 = carrying.
     Deliveries,
+    /// One unit for each step on a black floor, as [`ScoreRule::Aggregation`] scores a robot on
+    /// its black target disc. No memory.
+    BlackFloor,
     /// Nothing a robot observes shows the score: the reward is the run's F / n at the end.
     Terminal,
 }
@@ -27,13 +30,16 @@ impl RewardDetector {
     pub const fn memories(self) -> usize {
         match self {
             RewardDetector::Deliveries => 2,
-            RewardDetector::Terminal => 1,
+            RewardDetector::BlackFloor | RewardDetector::Terminal => 1,
         }
     }
 
     /// Whether rewards show step by step (false: only the run's score is known).
     pub const fn observable(self) -> bool {
-        matches!(self, RewardDetector::Deliveries)
+        matches!(
+            self,
+            RewardDetector::Deliveries | RewardDetector::BlackFloor
+        )
     }
 
     /// The memory after seeing `ground` with memory `memory`, and the reward earned there.
@@ -46,6 +52,7 @@ impl RewardDetector {
                 Ground::White => (0, 0.0),
                 Ground::Gray => (memory, 0.0),
             },
+            RewardDetector::BlackFloor => (0, f64::from(u8::from(ground == Ground::Black))),
             RewardDetector::Terminal => (0, 0.0),
         }
     }
@@ -85,6 +92,8 @@ impl Mission {
     pub fn reward_detector(&self) -> RewardDetector {
         match self.score {
             ScoreRule::Foraging { .. } => RewardDetector::Deliveries,
+            ScoreRule::Aggregation { .. } => RewardDetector::BlackFloor,
+            ScoreRule::GridExploration { .. } => RewardDetector::Terminal,
         }
     }
 }

@@ -7,7 +7,7 @@ use crate::sensors::{
     light_angle_factor, light_response, proximity_response, Packet, SensorReadings,
 };
 use crate::world::{clear_of_walls, World};
-use pfsm_shared::robot::{BODY_RADIUS, GROUND_SENSOR_OFFSETS, PROXIMITY_SENSORS, RAB_RANGE};
+use pfsm_shared::robot::{BODY_RADIUS, GROUND_SENSOR_OFFSETS, PROXIMITY_SENSORS};
 
 /// Centre-to-centre distance within which another robot can meet a proximity ray.
 const RAY_REACH: f32 = PROXIMITY_RING_RADIUS + PROXIMITY_RANGE + BODY_RADIUS;
@@ -244,8 +244,9 @@ impl World {
         out.clear();
         // Loss is drawn for every sender in range, in id order, before line of sight is decided:
         // most messages are lost, and those need no sight test.
+        let range = self.mission.rab_range;
         for sender in self.near.of(robot) {
-            if sender.distance >= RAB_RANGE {
+            if sender.distance >= range {
                 continue;
             }
             if self.streams.rab.lost() {

@@ -22,7 +22,9 @@ use pfsm_firmware::hal::{GroundSensor, RabReceiver, TraceSink};
 use pfsm_firmware::logger::{Entry, FrameEncoder, LogError, Logger, TraceQueue};
 use pfsm_firmware::{Controller, Robot};
 use pfsm_shared::robot::GROUND_SENSORS;
-use pfsm_shared::trace::{encode_run, EncodeError, RunRecord, TraceWriter, MAX_FRAME};
+use pfsm_shared::trace::{
+    encode_mission, encode_run, EncodeError, MissionRecord, RunRecord, TraceWriter, MAX_FRAME,
+};
 use pfsm_shared::Machine;
 
 use crate::devices::{
@@ -146,7 +148,8 @@ pub struct RobotReport {
     pub dropped_frames: u32,
     /// The robot's bus (zero in direct mode).
     pub bus: BusStats,
-    /// Objects the robot delivered (the world's own count, not read from the trace).
+    /// What the robot earned of the score (the world's own count, not read from the trace):
+    /// foraging's objects delivered, aggregation's steps on the target.
     pub deliveries: u32,
 }
 
@@ -155,6 +158,8 @@ pub struct RobotReport {
 pub struct RunOutcome {
     /// Run number, score, robots, steps.
     pub record: RunRecord,
+    /// The mission and settings the run was simulated with.
+    pub mission: MissionRecord,
     /// Per robot (id order), the trace frames it sent: header, steps, faults, overflows, end.
     pub traces: Vec<Vec<u8>>,
     pub robots: Vec<RobotReport>,
@@ -166,7 +171,7 @@ impl RunOutcome {
     }
 
     /// The run as one dump in the trace frame format: every robot's frames (robot 0 first), then
-    /// the run record frame.
+    /// the run record frame and the mission record frame.
     pub fn dump(&self) -> Vec<u8> {
         let mut out: Vec<u8> =
             Vec::with_capacity(self.traces.iter().map(Vec::len).sum::<usize>() + 64);
@@ -176,6 +181,9 @@ impl RunOutcome {
         let mut frame = [0u8; MAX_FRAME];
         // A run record is a few bytes: always fits.
         if let Ok(n) = encode_run(&self.record, 0, &mut frame) {
+            out.extend_from_slice(&frame[..n]);
+        }
+        if let Ok(n) = encode_mission(&self.mission, 1, &mut frame) {
             out.extend_from_slice(&frame[..n]);
         }
         out
@@ -401,7 +409,7 @@ trait Surroundings {
     /// Ends the step.
     fn step(&mut self);
     fn score(&self) -> f64;
-    /// Objects robot `robot` delivered.
+    /// What robot `robot` earned of the score.
     fn deliveries(&self, robot: usize) -> u32;
 }
 
@@ -504,6 +512,7 @@ fn with_devices<S: Surroundings>(
     surroundings: S,
 ) -> Result<RunOutcome, RunError> {
     let robots = surroundings.robots();
+    let mission = config.mission.record();
     match config.mode {
         Mode::Firmware => {
             let mut boards = Vec::with_capacity(robots);
@@ -523,7 +532,7 @@ fn with_devices<S: Surroundings>(
                 });
                 boards.push(OnBus(bus));
             }
-            simulate(machine, surroundings, run, seed, boards, devices)
+            simulate(machine, surroundings, (run, seed, mission), boards, devices)
         }
         Mode::Direct => {
             let devices = (0..robots)
@@ -535,7 +544,7 @@ fn with_devices<S: Surroundings>(
                 })
                 .collect();
             let boards = (0..robots).map(|_| Direct).collect();
-            simulate(machine, surroundings, run, seed, boards, devices)
+            simulate(machine, surroundings, (run, seed, mission), boards, devices)
         }
     }
 }
@@ -551,8 +560,7 @@ fn encode_error<T>(robot: u16, result: Result<T, LogError<EncodeError>>) -> Resu
 fn simulate<B: Boards, S: Surroundings>(
     machine: &Machine,
     mut world: S,
-    run: u32,
-    seed: u64,
+    (run, seed, mission): (u32, u64, MissionRecord),
     mut boards: Vec<B>,
     mut devices: Vec<SimRobot<B>>,
 ) -> Result<RunOutcome, RunError> {
@@ -625,6 +633,7 @@ fn simulate<B: Boards, S: Surroundings>(
             robots: n as u16,
             steps,
         },
+        mission,
         traces: sinks.into_iter().map(|s| s.0).collect(),
         robots: reports,
     })

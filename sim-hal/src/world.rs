@@ -152,8 +152,13 @@ pub struct World {
     pub(crate) near: Neighbourhood,
     pub(crate) streams: Streams,
     carrying: Vec<bool>,
-    /// Objects each robot delivered: who earned the score, for checking reward detection.
+    /// What each robot earned of the score (foraging: objects delivered; aggregation: steps on
+    /// the target; grid exploration: nothing, the score is the swarm's), for checking reward
+    /// detection.
     deliveries: Vec<u32>,
+    /// Grid exploration: each cell's age, row by row, and the objective so far.
+    cell_ages: Vec<u32>,
+    objective: u64,
     score: f64,
     steps_done: u32,
     pub(crate) scratch: Scratch,
@@ -252,6 +257,13 @@ impl World {
             },
             carrying: vec![false; n],
             deliveries: vec![0; n],
+            cell_ages: match mission.score {
+                ScoreRule::GridExploration { cells, .. } => {
+                    vec![0; cells as usize * cells as usize]
+                }
+                _ => Vec::new(),
+            },
+            objective: 0,
             score: 0.0,
             steps_done: 0,
             scratch: Scratch::default(),
@@ -428,6 +440,28 @@ impl World {
                     }
                 }
             }
+            ScoreRule::Aggregation { target } => {
+                for (p, earned) in self.pos.iter().zip(self.deliveries.iter_mut()) {
+                    if target.contains(*p) {
+                        self.score += 1.0;
+                        *earned += 1;
+                    }
+                }
+            }
+            rule @ ScoreRule::GridExploration { cells, .. } => {
+                let cells = *cells as usize;
+                for p in &self.pos {
+                    if let Some((column, row)) = rule.cell_of(*p) {
+                        self.cell_ages[row as usize * cells + column as usize] = 0;
+                    }
+                }
+                let total: u64 = self.cell_ages.iter().map(|&a| a as u64).sum();
+                self.objective += total;
+                for age in &mut self.cell_ages {
+                    *age += 1;
+                }
+                self.score = -(self.objective as f64) / 100.0;
+            }
         }
     }
 
@@ -436,7 +470,8 @@ impl World {
         self.score
     }
 
-    /// Objects delivered by each robot so far (id order); they sum to the score.
+    /// What each robot earned so far (id order): foraging's objects delivered, aggregation's steps
+    /// on the target; they sum to the score. Zero for grid exploration, whose score no robot earns.
     pub fn deliveries(&self) -> &[u32] {
         &self.deliveries
     }

@@ -1,7 +1,7 @@
 //! Swarm runs with the firmware's controller in the loop: determinism, the two device paths,
-//! fault injection and the dump.
+//! fault injection and the dump, on every mission.
 
-use pfsm_shared::trace::{decode_all, Device, FaultKind, Record};
+use pfsm_shared::trace::{decode_all, Device, FaultKind, MissionKind, Record};
 use pfsm_shared::{parse, Machine};
 use sim_hal::devices::BusFaults;
 use sim_hal::{record, replay, run, Faults, Mission, Mode, Recording, RunConfig, RunOutcome};
@@ -15,8 +15,12 @@ fn machine(s: &str) -> Machine {
 }
 
 fn config(mode: Mode, faults: Faults) -> RunConfig {
+    config_of(MissionKind::Foraging, mode, faults)
+}
+
+fn config_of(mission: MissionKind, mode: Mode, faults: Faults) -> RunConfig {
     RunConfig {
-        mission: Mission::foraging(),
+        mission: Mission::of(mission),
         mode,
         faults,
     }
@@ -31,12 +35,18 @@ fn records(out: &RunOutcome) -> Vec<Record> {
 }
 
 #[test]
-fn dump_holds_every_robot_step_and_the_score() {
+fn dump_holds_every_robot_step_the_score_and_the_mission() {
+    for kind in MissionKind::ALL {
+        dump_holds_everything(kind);
+    }
+}
+
+fn dump_holds_everything(kind: MissionKind) {
     let m = machine(CANONICAL);
-    let out = run(&m, &RunConfig::new(Mission::foraging()), 3, 11).unwrap();
+    let out = run(&m, &RunConfig::new(Mission::of(kind)), 3, 11).unwrap();
     let recs = records(&out);
     let mut steps = vec![0u32; 20];
-    let (mut headers, mut ends, mut runs) = (0, 0, 0);
+    let (mut headers, mut ends, mut runs, mut missions) = (0, 0, 0, 0);
     for r in &recs {
         match r {
             Record::Header(h) => {
@@ -58,32 +68,66 @@ fn dump_holds_every_robot_step_and_the_score() {
                 assert_eq!(run.score, out.score());
                 assert_eq!((run.run, run.robots, run.steps), (3, 20, 1200));
             }
+            Record::Mission(record) => {
+                missions += 1;
+                assert_eq!(*record, Mission::of(kind).record());
+                assert_eq!(record.mission, kind);
+            }
             Record::Fault { .. } | Record::Overflow { .. } => panic!("no fault expected: {r:?}"),
         }
     }
-    assert_eq!((headers, ends, runs), (20, 20, 1));
+    assert_eq!((headers, ends, runs, missions), (20, 20, 1, 1));
     assert!(steps.iter().all(|&s| s == 1200), "{steps:?}");
-    assert!(out.score() > 0.0, "the canonical machine delivers objects");
+    match kind {
+        MissionKind::Foraging => assert!(out.score() > 0.0, "the canonical machine delivers"),
+        MissionKind::Aggregation => assert!(out.score() >= 0.0),
+        MissionKind::GridExploration => assert!(out.score() < -86_328.0, "{}", out.score()),
+    }
 }
 
 #[test]
 fn same_seed_same_bytes_other_seed_other_bytes() {
     let m = machine(BUSY);
-    let c = RunConfig::new(Mission::foraging());
-    let a = run(&m, &c, 0, 5).unwrap();
-    let b = run(&m, &c, 0, 5).unwrap();
-    let other = run(&m, &c, 0, 6).unwrap();
-    assert_eq!(a.dump(), b.dump());
-    assert_ne!(a.dump(), other.dump());
+    let mut dumps = Vec::new();
+    for kind in MissionKind::ALL {
+        let c = RunConfig::new(Mission::of(kind));
+        let a = run(&m, &c, 0, 5).unwrap();
+        let b = run(&m, &c, 0, 5).unwrap();
+        let other = run(&m, &c, 0, 6).unwrap();
+        assert_eq!(a.dump(), b.dump(), "{kind}");
+        assert_ne!(a.dump(), other.dump(), "{kind}");
+        dumps.push(a.dump());
+    }
+    // The missions are different worlds: the same seed gives other runs.
+    assert_ne!(dumps[0], dumps[1]);
+    assert_ne!(dumps[1], dumps[2]);
 }
 
 #[test]
 fn firmware_in_the_loop_and_direct_give_the_same_trace() {
-    for (text, seed) in [(CANONICAL, 1), (BUSY, 2), (BUSY, 3)] {
+    let cases = [
+        (MissionKind::Foraging, CANONICAL, 1),
+        (MissionKind::Foraging, BUSY, 2),
+        (MissionKind::Aggregation, BUSY, 3),
+        (MissionKind::GridExploration, BUSY, 3),
+    ];
+    for (kind, text, seed) in cases {
         let m = machine(text);
-        let fw = run(&m, &config(Mode::Firmware, Faults::default()), 0, seed).unwrap();
-        let direct = run(&m, &config(Mode::Direct, Faults::default()), 0, seed).unwrap();
-        assert_eq!(fw.traces, direct.traces, "seed {seed}");
+        let fw = run(
+            &m,
+            &config_of(kind, Mode::Firmware, Faults::default()),
+            0,
+            seed,
+        )
+        .unwrap();
+        let direct = run(
+            &m,
+            &config_of(kind, Mode::Direct, Faults::default()),
+            0,
+            seed,
+        )
+        .unwrap();
+        assert_eq!(fw.traces, direct.traces, "{kind}, seed {seed}");
         assert_eq!(fw.score(), direct.score());
         // The bus was really used: a ground read and a message check per step, two writes to send.
         let bus = fw.robots[0].bus;
@@ -115,6 +159,12 @@ fn faults_of(recs: &[Record]) -> Vec<(u16, u32, Device, FaultKind)> {
 
 #[test]
 fn bus_faults_are_recorded_and_the_run_completes() {
+    for kind in MissionKind::ALL {
+        bus_faults_in(kind);
+    }
+}
+
+fn bus_faults_in(kind: MissionKind) {
     let m = machine(BUSY);
     let faults = Faults {
         bus: BusFaults {
@@ -124,7 +174,7 @@ fn bus_faults_are_recorded_and_the_run_completes() {
         },
         absent_ground: vec![],
     };
-    let c = config(Mode::Firmware, faults);
+    let c = config_of(kind, Mode::Firmware, faults);
     let out = run(&m, &c, 0, 9).unwrap();
     let recs = records(&out);
     let faults = faults_of(&recs);
@@ -143,7 +193,10 @@ fn bus_faults_are_recorded_and_the_run_completes() {
         .count();
     assert_eq!(steps, 20 * 1200);
     for r in &out.robots {
-        assert!(r.faulted_steps > 0 && r.faulted_steps < 600, "{r:?}");
+        assert!(
+            r.faulted_steps > 0 && r.faulted_steps < 600,
+            "{kind}: {r:?}"
+        );
         assert!(
             r.bus.nacks > 0 && r.bus.drops > 0 && r.bus.corrupted_bytes > 0,
             "{r:?}"

@@ -1,16 +1,24 @@
 //! Simulation campaigns: the same seed gives the same dumps and manifest whatever the thread
-//! count, and the dumps decode into the runs the manifest lists.
+//! count, the dumps decode into the runs the manifest lists, and every mission's dumps say which
+//! mission they are (a data set mixing missions is refused).
 
 use std::path::{Path, PathBuf};
 
 use pfsm_host::campaign::{dump_name, Campaign, MANIFEST};
-use pfsm_shared::trace::{decode_all, Record};
+use pfsm_host::episode::{DatasetBuilder, LoadError};
+use pfsm_shared::trace::{decode_all, MissionKind, Record};
 use pfsm_shared::{parse, Machine};
 use sim_hal::{Mission, RunConfig};
 
 fn foraging_machines() -> Vec<Machine> {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../data/automode-fsms/exp1_fsm_epuck_foraging.txt");
+    machines_of("foraging")
+}
+
+/// The AutoMoDe machines designed for a mission (`foraging`, `aggregation`, `gridexploration`).
+fn machines_of(mission: &str) -> Vec<Machine> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!(
+        "../data/automode-fsms/exp1_fsm_epuck_{mission}.txt"
+    ));
     std::fs::read_to_string(path)
         .expect("repo copy of the AutoMoDe machines")
         .lines()
@@ -103,4 +111,65 @@ fn dumps_carry_the_manifest_runs() {
     assert_eq!(results[0].seed, results[3].seed);
     assert_eq!(manifest["machines"].as_array().unwrap().len(), 3);
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Each mission's dumps: its own machines, its mission record in every dump and in the manifest,
+/// read back by the loader with the mission's reward detector; mixing two missions is refused.
+#[test]
+fn every_mission_s_dumps_say_which_mission_they_are() {
+    let mut dirs = Vec::new();
+    for (kind, file) in [
+        (MissionKind::Foraging, "foraging"),
+        (MissionKind::Aggregation, "aggregation"),
+        (MissionKind::GridExploration, "gridexploration"),
+    ] {
+        let c = Campaign {
+            machines: machines_of(file)[..1].to_vec(),
+            runs: 2,
+            seed: 7,
+            config: RunConfig::new(Mission {
+                steps: 300,
+                ..Mission::of(kind)
+            }),
+        };
+        let dir = scratch(kind.name());
+        let results = c.run(2, Some(&dir), &|| {}).unwrap();
+        let manifest: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(dir.join(MANIFEST)).unwrap()).unwrap();
+        assert_eq!(manifest["mission"], kind.name());
+        let mut data = DatasetBuilder::new();
+        for r in &results {
+            let path = dir.join(r.file.as_deref().unwrap());
+            let bytes = std::fs::read(&path).unwrap();
+            let mut missions = Vec::new();
+            decode_all(&bytes, |rec| {
+                if let Record::Mission(m) = rec {
+                    missions.push(m);
+                }
+            });
+            assert_eq!(missions, vec![Mission::of(kind).record()]);
+            data.add_file(&path).unwrap();
+        }
+        let data = data.finish().unwrap();
+        assert_eq!(data.mission.mission, kind);
+        assert_eq!(data.reward_detector(), Mission::of(kind).reward_detector());
+        // No grid run beats its unreachable cells (12 × (0 + … + 299) / 100 = 5,382).
+        let bound = -c.config.mission.unreachable_cost();
+        assert!(results.iter().all(|r| r.score <= bound), "{results:?}");
+        dirs.push(dir);
+    }
+    // A foraging dump and an aggregation dump in one data set.
+    let mut mixed = DatasetBuilder::new();
+    mixed.add_file(&dirs[0].join(dump_name(0))).unwrap();
+    let err = mixed.add_file(&dirs[1].join(dump_name(0))).unwrap_err();
+    assert!(matches!(err, LoadError::MissionMismatch { .. }), "{err:?}");
+    let message = err.to_string();
+    assert!(
+        message.contains("a run of the aggregation mission")
+            && message.contains("the foraging mission"),
+        "{message}"
+    );
+    for dir in dirs {
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }

@@ -199,5 +199,16 @@ fn record_csv(record: &Record) -> [String; 9] {
                 r.run, r.score, r.robots, r.steps
             ),
         ],
+        Record::Mission(m) => [
+            text("mission"),
+            blank(),
+            blank(),
+            blank(),
+            blank(),
+            blank(),
+            blank(),
+            blank(),
+            crate::decoded::mission_settings(m),
+        ],
     }
 }

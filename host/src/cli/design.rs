@@ -10,6 +10,7 @@ use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use sim_hal::{Mission, Mode, RunConfig};
 
+use crate::cli::mission::MissionChoice;
 use crate::cli::simulate::{parse_length, ModeArg};
 use crate::design::output::{self, DesignInfo};
 use crate::design::{
@@ -19,8 +20,8 @@ use crate::design::{
 #[derive(Debug, Args)]
 pub struct DesignArgs {
     /// The mission the machines are designed for.
-    #[arg(long, value_enum, default_value_t = MissionArg::Foraging)]
-    pub mission: MissionArg,
+    #[command(flatten)]
+    pub mission: MissionChoice,
     /// The search space.
     #[arg(long, value_enum, default_value_t = SpaceArg::Chocolate6s)]
     pub space: SpaceArg,
@@ -55,12 +56,6 @@ pub struct DesignArgs {
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
-pub enum MissionArg {
-    /// AutoMoDe's foraging: score = objects delivered to the nest.
-    Foraging,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum SpaceArg {
     /// Up to 6 states, 4 transitions each.
     #[value(name = "chocolate-6s")]
@@ -87,9 +82,7 @@ impl SpaceArg {
 
 /// Runs `pfsm design`; returns the process exit code.
 pub fn run(args: DesignArgs) -> Result<i32> {
-    let mission = match args.mission {
-        MissionArg::Foraging => Mission::foraging(),
-    };
+    let mission = args.mission.mission.mission();
     let config = RunConfig {
         mode: match args.mode {
             ModeArg::Firmware => Mode::Firmware,
@@ -157,7 +150,7 @@ pub fn run(args: DesignArgs) -> Result<i32> {
     let result = result.map_err(|e| anyhow::anyhow!("{e}"))?;
     let seconds = started.elapsed().as_secs_f64();
     let info = DesignInfo {
-        mission: "foraging",
+        mission: config.mission.kind.name(),
         space: args.space.name(),
         config: &config,
         settings: &settings,

@@ -8,6 +8,7 @@ use anyhow::Result;
 use clap::Args as ClapArgs;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
+use crate::cli::mission::MissionChoice;
 use crate::reproduce::{self, Progress, Settings};
 
 #[derive(Debug, ClapArgs)]
@@ -21,6 +22,8 @@ pub struct Args {
     /// A small run that exercises every stage in seconds (its numbers mean nothing).
     #[arg(long)]
     pub quick: bool,
+    #[command(flatten)]
+    pub mission: MissionChoice,
     /// Study these machines (one AutoMoDe string per line) instead of designing them.
     #[arg(long)]
     pub fsms: Option<PathBuf>,
@@ -86,6 +89,7 @@ pub fn run(args: Args) -> Result<i32> {
     } else {
         Settings::full(args.out, args.seed)
     };
+    s.mission = args.mission.mission.kind();
     s.fsms = args.fsms;
     s.jobs = args.jobs;
     if let Some(v) = args.behaviour_runs {

@@ -1,4 +1,4 @@
-//! `pfsm simulate`: swarm runs of one or more machines in the foraging arena, firmware in the loop.
+//! `pfsm simulate`: swarm runs of one or more machines on a mission, firmware in the loop.
 
 use std::path::PathBuf;
 
@@ -10,6 +10,7 @@ use sim_hal::devices::BusFaults;
 use sim_hal::{Faults, Mission, Mode, RunConfig};
 
 use crate::campaign::{Campaign, RunResult, Summary};
+use crate::cli::mission::MissionChoice;
 
 #[derive(Debug, Args)]
 #[command(group = clap::ArgGroup::new("machines").required(true).args(["fsm", "fsm_file"]))]
@@ -20,6 +21,8 @@ pub struct SimulateArgs {
     /// A file of machines, one per line (blank lines and lines starting with # are skipped).
     #[arg(long)]
     pub fsm_file: Option<PathBuf>,
+    #[command(flatten)]
+    pub mission: MissionChoice,
     /// Runs per machine.
     #[arg(long, default_value_t = 10)]
     pub runs: u32,
@@ -150,7 +153,7 @@ pub fn run(args: SimulateArgs) -> Result<i32> {
     let mission = Mission {
         robots: args.robots,
         steps: parse_length(&args.length)?,
-        ..Mission::foraging()
+        ..args.mission.mission.mission()
     };
     let faults = Faults {
         bus: BusFaults {
@@ -231,7 +234,8 @@ fn table(campaign: &Campaign, summaries: &[Summary], results: &[RunResult]) -> S
     let c = &campaign.config.mission;
     let _ = writeln!(
         s,
-        "foraging, {} robots, {} steps ({} s), seeds {}..{}",
+        "{}, {} robots, {} steps ({} s), seeds {}..{}",
+        c.kind,
         c.robots,
         c.steps,
         c.steps as f64 / 10.0,
@@ -240,13 +244,13 @@ fn table(campaign: &Campaign, summaries: &[Summary], results: &[RunResult]) -> S
     );
     let _ = writeln!(
         s,
-        "{:>7} {:>5} {:>9} {:>9} {:>7} {:>7} {:>7}",
+        "{:>7} {:>5} {:>12} {:>11} {:>11} {:>11} {:>11}",
         "machine", "runs", "mean", "sd", "min", "median", "max"
     );
     for (m, x) in summaries.iter().enumerate() {
         let _ = writeln!(
             s,
-            "{:>7} {:>5} {:>9.3} {:>9.3} {:>7} {:>7} {:>7}",
+            "{:>7} {:>5} {:>12.3} {:>11.3} {:>11} {:>11} {:>11}",
             m, x.runs, x.mean, x.sd, x.min, x.median, x.max
         );
     }

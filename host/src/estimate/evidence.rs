@@ -113,9 +113,9 @@ pub struct Evidence {
 
 impl Evidence {
     /// Condenses the usable episodes of `data` (as the loader checked them: states and
-    /// transitions exist in the machine).
+    /// transitions exist in the machine), with the reward events of the data's mission.
     pub fn new(data: &Dataset) -> Evidence {
-        Evidence::with_detector(data, sim_hal::Mission::foraging().reward_detector())
+        Evidence::with_detector(data, data.reward_detector())
     }
 
     /// [`Evidence::new`] with the reward events of another mission.

@@ -225,8 +225,10 @@ pub fn screen(behaviour: &[f64], scores: Vec<f64>, alpha: f64) -> Screening {
     }
 }
 
-/// The paper's eq. 7, (π − P)² / π, with π floored at 1 object: a modification that stops
-/// foraging has π = 0, where the ratio is undefined; one object is the score's resolution.
-pub fn normalized_squared_error(truth: f64, estimate: f64) -> f64 {
-    (truth - estimate).powi(2) / truth.max(1.0)
+/// The paper's eq. 7, (π − P)² / π, with π replaced by |π| floored at the score's resolution
+/// (one object in foraging, one robot-step in aggregation, 0.01 in grid exploration): a
+/// modification that stops foraging has π = 0, where the ratio is undefined, and grid
+/// exploration's scores are negative.
+pub fn normalized_squared_error(truth: f64, estimate: f64, resolution: f64) -> f64 {
+    (truth - estimate).powi(2) / truth.abs().max(resolution)
 }

@@ -17,6 +17,7 @@ pub mod subjects;
 
 use std::path::PathBuf;
 
+use pfsm_shared::trace::MissionKind;
 use sim_hal::{Mission, RunConfig};
 
 /// What to reproduce, and at which size.
@@ -24,6 +25,8 @@ use sim_hal::{Mission, RunConfig};
 pub struct Settings {
     pub out: PathBuf,
     pub seed: u64,
+    /// The mission every stage simulates (designs, behaviour runs, truths).
+    pub mission: MissionKind,
     /// Given machines instead of design runs (one AutoMoDe string per line).
     pub fsms: Option<PathBuf>,
     /// Runs of each given machine that make its behaviour data.
@@ -62,6 +65,7 @@ impl Settings {
         Settings {
             out,
             seed,
+            mission: MissionKind::Foraging,
             fsms: None,
             behaviour_runs: 10,
             design_runs: 10,
@@ -97,9 +101,9 @@ impl Settings {
         }
     }
 
-    /// The simulation every stage runs: foraging, firmware in the loop.
+    /// The simulation every stage runs: the mission, firmware in the loop.
     pub fn run_config(&self) -> RunConfig {
-        let mut mission = Mission::foraging();
+        let mut mission = Mission::of(self.mission);
         mission.robots = self.robots;
         mission.steps = self.steps;
         RunConfig::new(mission)
@@ -179,6 +183,7 @@ pub fn run(
     std::fs::create_dir_all(&settings.out)
         .with_context(|| format!("cannot create {}", settings.out.display()))?;
     let seeds = settings.seeds();
+    let resolution = settings.run_config().mission.score.resolution();
 
     // 1. Machines and behaviour data.
     let (candidates, source) = match &settings.fsms {
@@ -265,7 +270,7 @@ pub fn run(
         progress,
     )?;
     for (&i, scores) in compared.iter().zip(&truths) {
-        cases[i].set_truth(scores);
+        cases[i].set_truth(scores, resolution);
     }
     // The unmodified machines on fresh runs, with the truth runs' seeds.
     let subject_truths = experiment::simulate(
@@ -283,11 +288,12 @@ pub fn run(
     // 5–6. Comparison and outputs.
     let experiments = [Kind::Pruning, Kind::Variation]
         .into_iter()
-        .map(|k| results::experiment(k, &cases))
+        .map(|k| results::experiment(k, &cases, resolution))
         .collect();
     let report = results::Report {
         seed: settings.seed,
         quick,
+        mission: settings.mission,
         source,
         robots: settings.robots,
         steps: settings.steps,

@@ -53,8 +53,9 @@ impl Case {
         }
     }
 
-    /// Records the truth runs and computes the errors.
-    pub fn set_truth(&mut self, scores: &[f64]) {
+    /// Records the truth runs and computes the errors (`resolution`: the score's, see
+    /// [`normalized_squared_error`]).
+    pub fn set_truth(&mut self, scores: &[f64], resolution: f64) {
         let truth = summarise(scores);
         self.errors = self
             .estimates
@@ -63,7 +64,7 @@ impl Case {
                 e.score
                     .as_ref()
                     .ok()
-                    .map(|&p| normalized_squared_error(truth.mean, p))
+                    .map(|&p| normalized_squared_error(truth.mean, p, resolution))
             })
             .collect();
         self.covered = self
@@ -178,7 +179,7 @@ fn compare(blocks: &[Vec<f64>], defined: &[usize]) -> Comparison {
 }
 
 /// Compares the estimators on the cases of one experiment.
-pub fn experiment(kind: Kind, cases: &[Case]) -> ExperimentResult {
+pub fn experiment(kind: Kind, cases: &[Case], resolution: f64) -> ExperimentResult {
     let of_kind: Vec<&Case> = cases.iter().filter(|c| c.modified.kind == kind).collect();
     let studied: Vec<&Case> = of_kind.iter().copied().filter(|c| c.studied()).collect();
     let defined: Vec<usize> = (0..Estimator::ALL.len())
@@ -200,7 +201,7 @@ pub fn experiment(kind: Kind, cases: &[Case]) -> ExperimentResult {
         .iter()
         .filter_map(|c| {
             let truth = c.truth?.mean;
-            let zero = normalized_squared_error(truth, 0.0);
+            let zero = normalized_squared_error(truth, 0.0, resolution);
             Some(c.errors.iter().map(|e| e.unwrap_or(zero)).collect())
         })
         .collect();
@@ -255,6 +256,8 @@ pub fn experiment(kind: Kind, cases: &[Case]) -> ExperimentResult {
 pub struct Report {
     pub seed: u64,
     pub quick: bool,
+    /// The mission every run was simulated on.
+    pub mission: pfsm_shared::trace::MissionKind,
     pub source: String,
     pub robots: usize,
     pub steps: u32,
@@ -270,9 +273,13 @@ pub struct Report {
     pub seconds: f64,
 }
 
+/// A number with about four significant digits whatever its size or sign: errors and scores
+/// of aggregation and grid exploration reach 10⁵ and beyond.
 fn number(x: Option<f64>) -> String {
     match x {
-        Some(v) if v.abs() >= 1000.0 || (v != 0.0 && v.abs() < 0.001) => format!("{v:.3e}"),
+        Some(v) if v.abs() >= 1e6 || (v != 0.0 && v.abs() < 0.001) => format!("{v:.3e}"),
+        Some(v) if v.abs() >= 1000.0 => format!("{v:.0}"),
+        Some(v) if v.abs() >= 100.0 => format!("{v:.1}"),
         Some(v) => format!("{v:.3}"),
         None => "–".to_owned(),
     }
@@ -392,7 +399,8 @@ impl Report {
         let mut s = String::new();
         let _ = writeln!(
             s,
-            "Reproduction of Pagnozzi & Birattari (2021), seed {}{}: {} machines ({}), {} robots, {} s runs, truth from {} runs per modified machine; {:.0} s.\n",
+            "Reproduction of Pagnozzi & Birattari (2021) on {}, seed {}{}: {} machines ({}), {} robots, {} s runs, truth from {} runs per modified machine; {:.0} s.\n",
+            self.mission,
             self.seed,
             if self.quick { ", quick mode (numbers not meaningful)" } else { "" },
             self.subjects.len(),
@@ -592,8 +600,11 @@ impl Report {
             })
             .collect();
         BoxPlot {
-            title: "Normalized squared error of the estimated score".to_owned(),
-            y_label: "(truth - estimate)^2 / truth".to_owned(),
+            title: format!(
+                "Normalized squared error of the estimated score, {}",
+                self.mission
+            ),
+            y_label: "(truth - estimate)^2 / max(|truth|, resolution)".to_owned(),
             log_y: true,
             panels,
         }

@@ -226,7 +226,7 @@ pub fn from_design(settings: &Settings, progress: &dyn Progress) -> Result<Vec<C
         })
         .map_err(|e| anyhow::anyhow!("design {d}: {e}"))?;
         let info = DesignInfo {
-            mission: "foraging",
+            mission: settings.mission.name(),
             space: "chocolate-6s",
             config: &config,
             settings: &design_settings,

@@ -10,7 +10,8 @@ use crate::trace::frame::{decode_frame, single_block_payload, tag, FrameError, M
 use crate::trace::header::parse_header_body;
 use crate::trace::steps::{decode_steps, StepBuffer, CODE_PADDING};
 use crate::trace::{
-    Device, End, Fault, FaultKind, Overflow, Record, RunRecord, FORMAT_VERSION, SWARM,
+    Device, End, Fault, FaultKind, MissionKind, MissionRecord, Overflow, Record, RunRecord,
+    FORMAT_VERSION, SWARM,
 };
 
 /// Robots whose sequence numbers a report tracks one by one.
@@ -326,13 +327,16 @@ impl<'a> Decoder<'a> {
             }
             tag::END => parse_end(body).map(|end| Record::End { robot, end }),
             tag::RUN => parse_run(body).map(Record::Run),
+            tag::MISSION => parse_mission(body).map(Record::Mission),
             _ => {
                 self.report.unknown_tags += 1;
                 return Chunk::Nothing;
             }
         };
         match parsed {
-            Ok(record) if (record.robot() == SWARM) == (kind == tag::RUN) => {
+            Ok(record)
+                if (record.robot() == SWARM) == (kind == tag::RUN || kind == tag::MISSION) =>
+            {
                 if let Record::Header(h) = &record {
                     if h.version > FORMAT_VERSION {
                         self.report.newer_versions += 1;
@@ -539,6 +543,35 @@ fn parse_run(body: &[u8]) -> Result<RunRecord, Malformed> {
         score,
         robots,
         steps,
+    })
+}
+
+/// A mission record; an unknown mission code or a non-finite or negative setting is malformed.
+fn parse_mission(body: &[u8]) -> Result<MissionRecord, Malformed> {
+    let (code, rab_range, light_intensity, wheel, proximity, light, ground, loss) =
+        exact::<(u8, f32, f32, f32, f32, f32, f32, f32)>(body)?;
+    let mission = MissionKind::from_code(code).ok_or(Malformed)?;
+    let settings = [
+        rab_range,
+        light_intensity,
+        wheel,
+        proximity,
+        light,
+        ground,
+        loss,
+    ];
+    if !settings.iter().all(|v| v.is_finite() && *v >= 0.0) || loss > 1.0 {
+        return Err(Malformed);
+    }
+    Ok(MissionRecord {
+        mission,
+        rab_range,
+        light_intensity,
+        wheel_noise: wheel,
+        proximity_noise: proximity,
+        light_noise: light,
+        ground_noise: ground,
+        packet_loss: loss,
     })
 }
 

@@ -12,7 +12,9 @@ use crate::machine::{MAX_STATES, MAX_TRANSITIONS};
 use crate::trace::frame::{encode_frame, encoded_len_bound, tag, MAX_PAYLOAD, MAX_STEPS_FRAME};
 use crate::trace::header::{write_header_body, Sink};
 use crate::trace::steps::{StepBatch, DEFAULT_STEPS_PER_FRAME, MAX_STEPS_PER_FRAME};
-use crate::trace::{End, Fault, Header, Overflow, RunRecord, Step, FORMAT_VERSION, SWARM};
+use crate::trace::{
+    End, Fault, Header, MissionRecord, Overflow, RunRecord, Step, FORMAT_VERSION, SWARM,
+};
 
 /// Why a record could not be written. Nothing is written and the writer is unchanged.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -288,5 +290,26 @@ impl TraceWriter {
 pub fn encode_run(run: &RunRecord, seq: u32, out: &mut [u8]) -> Result<usize, EncodeError> {
     let mut p = Payload::new(tag::RUN, SWARM, seq)?;
     p.put(&(run.run, run.score, run.robots, run.steps))?;
+    encode_frame(p.bytes(), out)
+}
+
+/// Writes the mission record frame (robot [`SWARM`], sequence number `seq`: 1 after the run
+/// record); returns its length.
+pub fn encode_mission(
+    mission: &MissionRecord,
+    seq: u32,
+    out: &mut [u8],
+) -> Result<usize, EncodeError> {
+    let mut p = Payload::new(tag::MISSION, SWARM, seq)?;
+    p.put(&(
+        mission.mission.code(),
+        mission.rab_range,
+        mission.light_intensity,
+        mission.wheel_noise,
+        mission.proximity_noise,
+        mission.light_noise,
+        mission.ground_noise,
+        mission.packet_loss,
+    ))?;
     encode_frame(p.bytes(), out)
 }

@@ -16,6 +16,7 @@ pub mod tag {
     pub const OVERFLOW: u8 = 3;
     pub const END: u8 = 4;
     pub const RUN: u8 = 5;
+    pub const MISSION: u8 = 6;
 }
 
 /// The frame delimiter.

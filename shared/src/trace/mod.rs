@@ -18,7 +18,7 @@ pub mod record;
 pub mod steps;
 
 pub use decode::{decode_all, DamageReport, Decoder, RobotReport, MAX_TRACKED_ROBOTS};
-pub use encode::{encode_run, EncodeError, TraceWriter};
+pub use encode::{encode_mission, encode_run, EncodeError, TraceWriter};
 pub use frame::{MAX_FRAME, MAX_STEPS_FRAME};
 pub use record::*;
 pub use steps::{DEFAULT_STEPS_PER_FRAME, MAX_STEPS_PER_FRAME};

@@ -143,6 +143,85 @@ pub struct RunRecord {
     pub steps: u32,
 }
 
+/// Which mission a run was measured on. Its code is what a [`MissionRecord`] stores; a run dump
+/// without one is a foraging run (the only mission before the record existed).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum MissionKind {
+    /// AutoMoDe's two-source foraging: objects delivered to the nest.
+    #[default]
+    Foraging,
+    /// Aggregation with ambient cues: robot-steps on the black disc.
+    Aggregation,
+    /// Grid exploration: minus the mean age of 100 cells, summed over the run.
+    GridExploration,
+}
+
+impl MissionKind {
+    /// Every mission, in code order.
+    pub const ALL: [MissionKind; 3] = [
+        MissionKind::Foraging,
+        MissionKind::Aggregation,
+        MissionKind::GridExploration,
+    ];
+
+    /// The byte a mission record stores.
+    pub const fn code(self) -> u8 {
+        match self {
+            MissionKind::Foraging => 0,
+            MissionKind::Aggregation => 1,
+            MissionKind::GridExploration => 2,
+        }
+    }
+
+    pub const fn from_code(code: u8) -> Option<MissionKind> {
+        match code {
+            0 => Some(MissionKind::Foraging),
+            1 => Some(MissionKind::Aggregation),
+            2 => Some(MissionKind::GridExploration),
+            _ => None,
+        }
+    }
+
+    /// The name the command line and the reports use.
+    pub const fn name(self) -> &'static str {
+        match self {
+            MissionKind::Foraging => "foraging",
+            MissionKind::Aggregation => "aggregation",
+            MissionKind::GridExploration => "grid-exploration",
+        }
+    }
+
+    pub fn from_name(name: &str) -> Option<MissionKind> {
+        MissionKind::ALL.into_iter().find(|m| m.name() == name)
+    }
+}
+
+impl core::fmt::Display for MissionKind {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// The mission and sensor settings a run was simulated with, written after its run record so
+/// that a dump says by itself how it may be read (tools refuse to mix missions).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MissionRecord {
+    pub mission: MissionKind,
+    /// Range-and-bearing range between robot centres, metres.
+    pub rab_range: f32,
+    /// The light's intensity; 0 when the mission has no light.
+    pub light_intensity: f32,
+    /// Relative wheel-speed noise (standard deviation).
+    pub wheel_noise: f32,
+    /// Half-widths of the uniform noise on proximity, light and ground readings.
+    pub proximity_noise: f32,
+    pub light_noise: f32,
+    pub ground_noise: f32,
+    /// Chance that a range-and-bearing message is lost.
+    pub packet_loss: f32,
+}
+
 /// The robot id that run records are written under: no robot writes them, the swarm's measurer
 /// does. Robot ids are 0..=65534.
 pub const SWARM: u16 = u16::MAX;
@@ -174,6 +253,8 @@ pub enum Record {
         end: End,
     },
     Run(RunRecord),
+    /// Written by [`SWARM`], like the run record.
+    Mission(MissionRecord),
 }
 
 impl Record {
@@ -185,7 +266,7 @@ impl Record {
             | Record::Fault { robot, .. }
             | Record::Overflow { robot, .. }
             | Record::End { robot, .. } => *robot,
-            Record::Run(_) => SWARM,
+            Record::Run(_) | Record::Mission(_) => SWARM,
         }
     }
 }
