@@ -6,10 +6,16 @@ use std::process::Command;
 use serde_json::Value;
 
 fn run_quick(out: &PathBuf) -> (i32, String, String) {
+    run_quick_on("foraging", out)
+}
+
+fn run_quick_on(mission: &str, out: &PathBuf) -> (i32, String, String) {
     let o = Command::new(env!("CARGO_BIN_EXE_pfsm"))
         .args([
             "reproduce",
             "--quick",
+            "--mission",
+            mission,
             "--seed",
             "3",
             "--jobs",
@@ -184,4 +190,44 @@ fn quick_reproduction_writes_sane_outputs() {
     }
     let _ = std::fs::remove_dir_all(&out);
     let _ = std::fs::remove_dir_all(&again);
+}
+
+/// Grid exploration: the designs, behaviour data and truths are that mission's (negative
+/// scores), the errors divide by |truth| so none is negative, and the report names the mission.
+#[test]
+fn quick_reproduction_of_grid_exploration_runs_on_negative_scores() {
+    let out = std::env::temp_dir().join(format!("pfsm-reproduce-grid-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let (code, stdout, stderr) = run_quick_on("grid-exploration", &out);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(stdout.contains("on grid-exploration"), "{stdout}");
+    let r: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
+    assert_eq!(r["mission"], "grid-exploration");
+    for s in r["subjects"].as_array().unwrap() {
+        assert!(s["scores"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|x| x.as_f64().unwrap() < 0.0));
+    }
+    let mut truths = 0;
+    for c in r["cases"].as_array().unwrap() {
+        if c["truth"].is_null() {
+            continue;
+        }
+        truths += 1;
+        assert!(c["truth"]["mean"].as_f64().unwrap() < 0.0);
+        for e in c["errors"].as_array().unwrap() {
+            if let Some(e) = e.as_f64() {
+                assert!(e >= 0.0 && e.is_finite(), "{e}");
+            }
+        }
+    }
+    assert!(truths > 0);
+    let design: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("design-0/design.json")).unwrap())
+            .unwrap();
+    assert_eq!(design["mission"], "grid-exploration", "{design}");
+    let _ = std::fs::remove_dir_all(&out);
 }

@@ -154,8 +154,10 @@ fn every_mission_s_dumps_say_which_mission_they_are() {
         assert_eq!(data.mission.mission, kind);
         assert_eq!(data.reward_detector(), Mission::of(kind).reward_detector());
         // No grid run beats its unreachable cells (12 × (0 + … + 299) / 100 = 5,382).
-        let bound = -c.config.mission.unreachable_cost();
-        assert!(results.iter().all(|r| r.score <= bound), "{results:?}");
+        if kind == MissionKind::GridExploration {
+            let bound = -c.config.mission.unreachable_cost();
+            assert!(results.iter().all(|r| r.score <= bound), "{results:?}");
+        }
         dirs.push(dir);
     }
     // A foraging dump and an aggregation dump in one data set.
