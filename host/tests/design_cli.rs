@@ -186,9 +186,12 @@ fn usage_errors() {
         "said once: {stderr}"
     );
     let mut args = tiny(out, "1");
-    args[2] = "aggregation".into();
+    args[2] = "flocking".into();
     let (code, _, stderr) = run(&args);
     assert_eq!(code, 2);
-    assert!(stderr.contains("aggregation"), "{stderr}");
+    assert!(
+        stderr.contains("invalid value 'flocking'") && stderr.contains("--mission"),
+        "{stderr}"
+    );
     std::fs::remove_dir_all(dir).unwrap();
 }
