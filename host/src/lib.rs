@@ -12,6 +12,7 @@
 //! | [`episode`] | per-robot episodes and run rewards from decoded dumps |
 //! | [`estimator`] | the one estimator vocabulary: command-line names, reproduction columns, which likelihood each needs |
 //! | [`estimate`] | every estimator of a modified machine's score: the paper's, per-step rewards, the world model, doubly robust, bootstrap intervals |
+//! | [`fidelity`] | this simulator against ARGoS3: reference tables, Pearson's r, distances in ARGoS sds |
 //! | [`import`] | AutoMoDe's own execution traces as the project's run dumps |
 //! | `mcap_export` | a dump as an MCAP file for Foxglove (feature `mcap`, on by default) |
 //! | [`ope`] | the generic off-policy evaluation core |
@@ -29,6 +30,7 @@ pub mod dump;
 pub mod episode;
 pub mod estimate;
 pub mod estimator;
+pub mod fidelity;
 pub mod import;
 #[cfg(feature = "mcap")]
 pub mod mcap_export;

@@ -30,6 +30,9 @@ struct Earlier {
     truth_runs: u32,
     screening_runs: u32,
     alpha: f64,
+    /// Absent before missions were recorded: foraging.
+    #[serde(default)]
+    mission: pfsm_shared::trace::MissionKind,
     subjects: Vec<EarlierSubject>,
     subject_truths: Vec<Summary>,
     cases: Vec<EarlierCase>,
@@ -84,11 +87,13 @@ pub fn reanalyse(
             old.subject_truths.len()
         )));
     }
-    let settings = if old.quick {
+    let mut settings = if old.quick {
         Settings::quick(out.to_path_buf(), old.seed)
     } else {
         Settings::full(out.to_path_buf(), old.seed)
     };
+    settings.mission = old.mission;
+    let resolution = settings.run_config().mission.score.resolution();
     let seeds = settings.seeds();
     let subjects: Vec<Subject> = old
         .subjects
@@ -155,7 +160,7 @@ pub fn reanalyse(
             let mut case = Case::new(m, estimates);
             case.screening = before.screening;
             if let Some(truth) = before.truth {
-                case.set_truth_summary(truth);
+                case.set_truth_summary(truth, resolution);
             }
             cases.push(case);
         }
@@ -173,7 +178,7 @@ pub fn reanalyse(
     })?;
     let experiments = [Kind::Pruning, Kind::Variation]
         .into_iter()
-        .map(|k| results::experiment(k, &cases))
+        .map(|k| results::experiment(k, &cases, resolution))
         .collect();
     let report = Report {
         seed: old.seed,
@@ -188,6 +193,7 @@ pub fn reanalyse(
         truth_runs: old.truth_runs,
         screening_runs: old.screening_runs,
         alpha: old.alpha,
+        mission: old.mission,
         subjects,
         subject_truths: old.subject_truths,
         cases,

@@ -240,7 +240,7 @@ pub fn from_design(
             error: Box::new(error),
         })?;
         let info = DesignInfo {
-            mission: "foraging",
+            mission: settings.mission.name(),
             space: "chocolate-6s",
             config: &config,
             settings: &design_settings,
