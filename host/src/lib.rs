@@ -12,6 +12,7 @@
 //! | [`episode`] | per-robot episodes and run rewards from decoded dumps |
 //! | [`estimate`] | every estimator of a modified machine's score: the paper's, per-step rewards, the world model, doubly robust, bootstrap intervals |
 //! | [`import`] | AutoMoDe's own execution traces as the project's run dumps |
+//! | [`improve`] | iterative improvement of a machine, screening its neighbours by estimate |
 //! | `mcap_export` | a dump as an MCAP file for Foxglove (feature `mcap`, on by default) |
 //! | [`ope`] | the generic off-policy evaluation core |
 //! | [`report`] | figures (box plots, convergence, occupancy) drawn with plotters |
@@ -28,6 +29,7 @@ pub mod dump;
 pub mod episode;
 pub mod estimate;
 pub mod import;
+pub mod improve;
 #[cfg(feature = "mcap")]
 pub mod mcap_export;
 pub mod ope;

@@ -33,6 +33,9 @@ enum Commands {
     Run(cli::run::Args),
     /// Estimate a modified machine's swarm score from the run dumps of the machine that ran.
     Estimate(cli::estimate::EstimateArgs),
+    /// Improve a machine over its neighbourhood, simulating the changes its traces say are
+    /// promising.
+    Improve(cli::improve::ImproveArgs),
     /// Rank every single-state removal by estimated swarm score.
     Prune(cli::prune::PruneArgs),
     /// Per-state visits, time share, values and transition counts of the machine that ran.
@@ -76,6 +79,7 @@ fn main() -> ExitCode {
         Commands::Import(args) => cli::import::run(args).map(|code| code as u8),
         Commands::Run(args) => cli::run::run(args).map(|code| code as u8),
         Commands::Estimate(args) => cli::estimate::run(args).map(|code| code as u8),
+        Commands::Improve(args) => cli::improve::run(args).map(|code| code as u8),
         Commands::Prune(args) => cli::prune::run(args).map(|code| code as u8),
         Commands::Values(args) => cli::values::run(args).map(|code| code as u8),
         Commands::Ope(args) => cli::ope::run(args).map(|()| 0),

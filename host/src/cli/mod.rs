@@ -6,6 +6,7 @@ pub mod design;
 pub mod estimate;
 pub mod fsm;
 pub mod import;
+pub mod improve;
 pub mod ope;
 pub mod prune;
 pub mod reproduce;
