@@ -438,7 +438,9 @@ impl<'a> Loop<'a> {
                 .map_err(|why| ImproveError::Write { path, why })?;
         }
         let first = self.simulations;
-        let outcomes: Vec<Result<(u32, u64, f64, Vec<u8>), ImproveError>> = (0..u64::from(s.runs))
+        // Per run: run number, seed, score, dump.
+        type Done = (u32, u64, f64, Vec<u8>);
+        let outcomes: Vec<Result<Done, ImproveError>> = (0..u64::from(s.runs))
             .into_par_iter()
             .map(|i| {
                 let j = first + i;
