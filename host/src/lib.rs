@@ -14,6 +14,7 @@
 //! | [`estimate`] | every estimator of a modified machine's score: the paper's, per-step rewards, the world model, doubly robust, bootstrap intervals |
 //! | [`fidelity`] | this simulator against ARGoS3: reference tables, Pearson's r, distances in ARGoS sds |
 //! | [`import`] | AutoMoDe's own execution traces as the project's run dumps |
+//! | [`improve`] | iterative improvement of a machine, screening its neighbours by estimate |
 //! | `mcap_export` | a dump as an MCAP file for Foxglove (feature `mcap`, on by default) |
 //! | [`ope`] | the generic off-policy evaluation core |
 //! | [`report`] | figures (box plots, convergence, occupancy) drawn with plotters |
@@ -32,6 +33,7 @@ pub mod estimate;
 pub mod estimator;
 pub mod fidelity;
 pub mod import;
+pub mod improve;
 #[cfg(feature = "mcap")]
 pub mod mcap_export;
 pub mod ope;

@@ -7,6 +7,7 @@ pub mod estimate;
 pub mod fidelity;
 pub mod fsm;
 pub mod import;
+pub mod improve;
 pub mod json;
 pub mod mission;
 pub mod ope;
