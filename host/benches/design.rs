@@ -25,6 +25,7 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
+use pfsm_host::design::race::Ranking;
 use pfsm_host::design::{
     design, DesignError, DesignSettings, Evaluator, Simulator, Space, SpaceConfig,
 };
@@ -46,12 +47,25 @@ struct Options {
     out: PathBuf,
     throughput: Option<f64>,
     summarise: Vec<PathBuf>,
+    /// irace `firstTest` (and so μ) of the designs; `None`: irace's default.
+    first_test: Option<usize>,
+    /// `--ranking shared`: races order survivors over their shared instances (not irace).
+    ranking: Ranking,
+    /// `--children MACHINE`: sample children of this parent instead of designing.
+    children: Option<String>,
+    /// The iteration the children are sampled in (the model updated `iteration − 1` times).
+    iteration: usize,
+    /// N_new of each model update.
+    new: usize,
+    /// Children to sample.
+    count: usize,
 }
 
 fn usage(message: &str) -> ! {
     eprintln!(
         "error: {message}\nusage: design [--budgets 3000,10000] [--seeds 1-10|1,4,7] [--fresh 30] \
-         [--jobs N] [--out FILE.jsonl] [--throughput SECONDS] [--summarise FILE...]"
+         [--jobs N] [--out FILE.jsonl] [--throughput SECONDS] [--summarise FILE...] \
+         [--first-test N] [--ranking irace|shared] [--children MACHINE [--iteration 2] [--new 47] [--count 5000]]"
     );
     std::process::exit(2)
 }
@@ -84,6 +98,12 @@ fn options() -> Options {
         )),
         throughput: None,
         summarise: Vec::new(),
+        first_test: None,
+        ranking: Ranking::Irace,
+        children: None,
+        iteration: 2,
+        new: 47,
+        count: 5000,
     };
     let mut args = std::env::args().skip(1).peekable();
     while let Some(arg) = args.next() {
@@ -110,6 +130,18 @@ fn options() -> Options {
                     o.summarise.push(PathBuf::from(more));
                 }
             }
+            "--first-test" => o.first_test = numbers(&value()).first().map(|&n| n as usize),
+            "--children" => o.children = Some(value()),
+            "--ranking" => {
+                o.ranking = match value().as_str() {
+                    "irace" => Ranking::Irace,
+                    "shared" => Ranking::Shared,
+                    other => usage(&format!("--ranking {other}: expected irace or shared")),
+                }
+            }
+            "--iteration" => o.iteration = numbers(&value()).first().copied().unwrap_or(2) as usize,
+            "--new" => o.new = numbers(&value()).first().copied().unwrap_or(47) as usize,
+            "--count" => o.count = numbers(&value()).first().copied().unwrap_or(5000) as usize,
             // `cargo bench` passes this to every bench target.
             "--bench" => {}
             other => usage(&format!("unknown argument `{other}`")),
@@ -117,6 +149,9 @@ fn options() -> Options {
     }
     if o.budgets.is_empty() || o.seeds.is_empty() {
         usage("no budget or no seed chosen");
+    }
+    if o.first_test == Some(0) || o.iteration < 2 || o.new == 0 {
+        usage("--first-test and --new must be positive, --iteration at least 2");
     }
     o
 }
@@ -152,6 +187,9 @@ fn fresh_scores(simulator: &Simulator, machine: &Machine, runs: usize) -> Vec<f6
 #[derive(Debug, Serialize, Deserialize)]
 struct Record {
     budget: u64,
+    /// The design's settings when not irace's defaults (e.g. `first-test 10`).
+    #[serde(default)]
+    variant: String,
     seed: u64,
     evaluations_used: u64,
     iterations: usize,
@@ -186,6 +224,10 @@ fn run_designs(o: &Options, space: &Space, simulator: &Simulator) {
         for &seed in &o.seeds {
             let mut settings = DesignSettings::new(budget, seed);
             settings.jobs = o.jobs;
+            if let Some(t) = o.first_test {
+                settings.first_test = t;
+            }
+            settings.ranking = o.ranking;
             let (wall, cpu) = (Instant::now(), cpu_seconds());
             let result = match design(space, simulator, &settings, |_| {}) {
                 Ok(r) => r,
@@ -202,6 +244,7 @@ fn run_designs(o: &Options, space: &Space, simulator: &Simulator) {
             let fresh_end = FRESH_SEED + o.fresh as u64;
             let record = Record {
                 budget,
+                variant: variant(o),
                 seed,
                 evaluations_used: result.evaluations_used,
                 iterations: result.iterations.len(),
@@ -237,6 +280,47 @@ fn run_designs(o: &Options, space: &Space, simulator: &Simulator) {
             writeln!(file, "{line}").unwrap_or_else(|e| panic!("{}: {e}", o.out.display()));
         }
     }
+}
+
+/// How a design's settings differ from irace's defaults, for the results file.
+fn variant(o: &Options) -> String {
+    let mut parts = Vec::new();
+    if let Some(t) = o.first_test {
+        parts.push(format!("first-test {t}"));
+    }
+    if o.ranking == Ranking::Shared {
+        parts.push("ranking shared".to_string());
+    }
+    parts.join(", ")
+}
+
+/// Prints `o.count` children of the parent machine `o.children`, sampled as irace does in
+/// iteration `o.iteration` from a model initialised on the parent after the first race and
+/// updated once per iteration since (N_new = `o.new`), one AutoMoDe string per line. Compared
+/// with the children `scripts/irace/children.R` samples with irace 3.5's own functions.
+fn children(o: &Options, space: &Space, parent: &str) {
+    use pfsm_host::design::model::{sample_near, Model};
+    use rand_core::SeedableRng;
+    let machine = pfsm_shared::parse(parent).unwrap_or_else(|e| usage(&format!("--children: {e}")));
+    let parent = space
+        .configuration(&machine)
+        .unwrap_or_else(|e| usage(&format!("--children: {e}")));
+    let mut model = Model::initial(space, &parent);
+    let iterations = (2.0 + (space.len() as f64).log2()).floor() as usize;
+    for j in 2..=o.iteration {
+        model.update(&parent, j, iterations.max(j), o.new, true);
+    }
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(o.seeds[0]);
+    let mut out = String::new();
+    for _ in 0..o.count {
+        let child = sample_near(space, &parent, &model, &mut rng);
+        let m = space
+            .machine(&child)
+            .expect("the sampler produces valid configurations");
+        out.push_str(&m.to_string());
+        out.push('\n');
+    }
+    print!("{out}");
 }
 
 /// The evaluator of a throughput measurement: the simulator until the time is up, then an error
@@ -310,7 +394,7 @@ fn throughput(o: &Options, space: &Space, simulator: &Simulator, seconds: f64) {
 }
 
 fn summarise(paths: &[PathBuf]) {
-    let mut by_budget: BTreeMap<u64, BTreeMap<u64, Record>> = BTreeMap::new();
+    let mut by_budget: BTreeMap<(u64, String), BTreeMap<u64, Record>> = BTreeMap::new();
     for path in paths {
         let text = std::fs::read_to_string(path)
             .unwrap_or_else(|e| usage(&format!("{}: {e}", path.display())));
@@ -322,12 +406,20 @@ fn summarise(paths: &[PathBuf]) {
             let r: Record = serde_json::from_str(line)
                 .unwrap_or_else(|e| usage(&format!("{}:{}: {e}", path.display(), n + 1)));
             // A seed measured twice keeps its last measurement.
-            by_budget.entry(r.budget).or_default().insert(r.seed, r);
+            by_budget
+                .entry((r.budget, r.variant.clone()))
+                .or_default()
+                .insert(r.seed, r);
         }
     }
     println!("| budget | seeds | mean best elite (fresh) | min … max | above 24 | above canonical | canonical | mean wall (CPU) per design |");
     println!("|---|---|---|---|---|---|---|---|");
-    for (budget, records) in &by_budget {
+    for ((budget, variant), records) in &by_budget {
+        let budget = if variant.is_empty() {
+            budget.to_string()
+        } else {
+            format!("{budget} ({variant})")
+        };
         let means: Vec<f64> = records.values().map(|r| r.fresh_mean).collect();
         let canonical = records
             .values()
@@ -371,6 +463,10 @@ fn main() {
         .build_global()
         .expect("the first pool of this process");
     let space = Space::new(SpaceConfig::CHOCOLATE_6S).expect("Chocolate-6S");
+    if let Some(parent) = &o.children {
+        children(&o, &space, parent);
+        return;
+    }
     let simulator = Simulator::new(RunConfig::new(Mission::foraging()));
     match o.throughput {
         Some(seconds) => throughput(&o, &space, &simulator, seconds),

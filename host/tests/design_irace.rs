@@ -6,6 +6,7 @@ use std::fmt;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Mutex;
 
+use pfsm_host::design::race::Ranking;
 use pfsm_host::design::{
     design, DesignError, DesignSettings, Evaluator, Instances, Progress, Space, SpaceConfig,
 };
@@ -137,6 +138,14 @@ fn same_seed_same_design_for_any_number_of_jobs() {
     settings.seed = 12;
     let other = design(&space(), &Synthetic::new(), &settings, |_| {}).unwrap();
     assert_ne!(serial.candidates, other.candidates);
+    // The shared-instances ranking (not irace's) is as reproducible.
+    settings.ranking = Ranking::Shared;
+    settings.jobs = 1;
+    let serial = design(&space(), &Synthetic::new(), &settings, |_| {}).unwrap();
+    settings.jobs = 3;
+    let parallel = design(&space(), &Synthetic::new(), &settings, |_| {}).unwrap();
+    assert_eq!(serial, parallel, "shared ranking, 3 jobs");
+    assert_ne!(serial, other, "the ranking changes the design");
 }
 
 #[test]

@@ -3,7 +3,7 @@
 
 use std::convert::Infallible;
 
-use pfsm_host::design::race::{race, RaceSettings, RaceStop};
+use pfsm_host::design::race::{race, RaceSettings, RaceStop, Ranking};
 
 /// A deterministic noise in [−1, 1) from a task and a candidate (SplitMix64 finaliser).
 fn noise(task: usize, candidate: usize) -> f64 {
@@ -22,6 +22,7 @@ fn settings(min_survival: usize, max_experiments: u64) -> RaceSettings {
         min_survival,
         elitist_limit: 2,
         max_experiments,
+        ranking: Ranking::Irace,
     }
 }
 
@@ -145,4 +146,42 @@ fn elites_are_replayed_not_rerun_and_protected_until_then() {
     .unwrap();
     assert!(out.alive[1], "a protected elite was dropped");
     assert_eq!(out.stop, RaceStop::InstancesExhausted);
+}
+
+#[test]
+fn shared_ranking_compares_new_candidates_with_elites_on_equal_terms() {
+    // Two elites with results on 6 earlier instances, both poor; six new candidates, one of
+    // them (candidate 2) clearly the best. With N_min = 8 the race stops as soon as every earlier
+    // instance has a result from some alive candidate, before the new candidates have replayed
+    // them all: irace then ranks the elites (more instances) first whatever their results.
+    let means = [0.0, 0.5, 10.0, 1.0, 1.0, 1.0, 1.0, 1.0];
+    let f = |task: usize, c: usize| means[c] + noise(task, c);
+    let mut prior = vec![vec![None; 8]];
+    for task in 1..=6 {
+        let mut row = vec![None; 8];
+        row[0] = Some(f(task, 0));
+        row[1] = Some(f(task, 1));
+        prior.push(row);
+    }
+    let run = |ranking: Ranking| {
+        let s = RaceSettings {
+            ranking,
+            ..settings(8, 10_000)
+        };
+        race(&s, 8, prior.clone(), Some(30), |task, which| {
+            Ok::<_, Infallible>(which.iter().map(|&c| f(task, c)).collect())
+        })
+        .unwrap()
+    };
+    let irace = run(Ranking::Irace);
+    assert_eq!(irace.stop, RaceStop::MinSurvivors);
+    assert_eq!(&irace.ranking[..2], &[1, 0], "irace: elites first");
+    let shared = run(Ranking::Shared);
+    assert_eq!(shared.scores, irace.scores, "only the order differs");
+    assert_eq!(shared.ranking[0], 2, "shared: the best new candidate first");
+    let mut a = irace.ranking.clone();
+    let mut b = shared.ranking.clone();
+    a.sort_unstable();
+    b.sort_unstable();
+    assert_eq!(a, b, "the same survivors");
 }

@@ -56,6 +56,10 @@ pub struct SimulateArgs {
     /// Machine-readable summary (JSON).
     #[arg(long)]
     pub json: bool,
+    /// Print only each run's score, one per line (machine by machine, run by run), e.g. for an
+    /// irace target runner.
+    #[arg(long, conflicts_with = "json")]
+    pub score_only: bool,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -188,6 +192,12 @@ pub fn run(args: SimulateArgs) -> Result<i32> {
     let results = campaign.run(args.jobs, args.out.as_deref(), &|| bar.inc(1));
     bar.finish_and_clear();
     let results = results?;
+    if args.score_only {
+        for r in &results {
+            println!("{}", r.score);
+        }
+        return Ok(0);
+    }
     let summaries = campaign.summaries(&results);
     if args.json {
         let machines: Vec<serde_json::Value> = campaign

@@ -521,6 +521,7 @@ impl<E: Evaluator> Designer<'_, E> {
             min_survival: self.limits.min_survival,
             elitist_limit: self.settings.elitist_limit,
             max_experiments: plan.budget,
+            ranking: self.settings.ranking,
         };
         let tasks = self.seeds.len();
         race(&settings, racing.len(), prior, tasks, |task, which| {

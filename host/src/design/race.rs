@@ -40,6 +40,22 @@ pub struct RaceSettings {
     pub elitist_limit: usize,
     /// Evaluations the race may spend.
     pub max_experiments: u64,
+    /// How the survivors are ordered at the end.
+    pub ranking: Ranking,
+}
+
+/// How a race orders its survivors at the end (which becomes the elites' order: parent weights,
+/// and the design's best machine).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Ranking {
+    /// irace's `overall_ranks`: candidates evaluated on more instances first, then by rank sum
+    /// within each group. An elitist race that stops before the new candidates have replayed
+    /// every old instance so ranks every old elite, however poor, above every new candidate.
+    #[default]
+    Irace,
+    /// Not irace: all survivors by rank sum over the instances they all share (irace's order
+    /// when they share none), so a new candidate is compared with the elites on equal terms.
+    Shared,
 }
 
 /// Why a race ended.
@@ -278,7 +294,11 @@ impl<'a> Race<'a> {
     fn finish(mut self, stop: RaceStop) -> RaceOutcome {
         // Instances nobody was evaluated on (new ones the race never reached) are not results.
         self.costs.retain(|row| row.iter().any(Option::is_some));
-        let ranking = overall_ranking(&self.costs, &self.alive);
+        let ranking = match self.settings.ranking {
+            Ranking::Irace => overall_ranking(&self.costs, &self.alive),
+            Ranking::Shared => shared_ranking(&self.costs, &self.alive)
+                .unwrap_or_else(|| overall_ranking(&self.costs, &self.alive)),
+        };
         let scores = self
             .costs
             .into_iter()
@@ -302,6 +322,23 @@ fn count_down(is_elite: &mut [usize], run: &[usize]) {
             *e -= 1;
         }
     }
+}
+
+/// The alive candidates by Friedman rank sum over the tasks on which all of them have a result
+/// (ties keep order); `None` if there is no such task.
+fn shared_ranking(costs: &[Vec<Option<f64>>], alive: &[bool]) -> Option<Vec<usize>> {
+    let which_alive: Vec<usize> = (0..alive.len()).filter(|&c| alive[c]).collect();
+    let rows: Vec<Vec<f64>> = costs
+        .iter()
+        .filter_map(|row| which_alive.iter().map(|&c| row[c]).collect())
+        .collect();
+    if rows.is_empty() {
+        return None;
+    }
+    let sums = statistics::rank_sums(&rows);
+    let mut order: Vec<usize> = (0..which_alive.len()).collect();
+    order.sort_by(|&a, &b| sums[a].total_cmp(&sums[b]));
+    Some(order.into_iter().map(|i| which_alive[i]).collect())
 }
 
 /// irace's `overall_ranks` for the Friedman test: alive candidates grouped by number of tasks

@@ -4,6 +4,7 @@ use std::fmt;
 
 use pfsm_shared::Machine;
 
+use crate::design::race::Ranking;
 use crate::design::space::SpaceError;
 
 /// Where the run seeds come from.
@@ -53,6 +54,8 @@ pub struct DesignSettings {
     /// Machines raced in the first iteration besides the uniform samples (irace's initial
     /// configurations); at most N_1 of them are used.
     pub initial: Vec<Machine>,
+    /// How each race orders its survivors (irace's `overall_ranks` by default).
+    pub ranking: Ranking,
 }
 
 impl DesignSettings {
@@ -76,6 +79,7 @@ impl DesignSettings {
             sample_instances: true,
             instances: Instances::Generated,
             initial: Vec::new(),
+            ranking: Ranking::Irace,
         }
     }
 
