@@ -188,8 +188,42 @@ fn quick_reproduction_writes_sane_outputs() {
             "{f} differs"
         );
     }
+
+    // A reanalysis with the same estimators estimates every case again, from the dumps, and
+    // keeps the truths: the same cases, the same estimates, nothing simulated.
+    let re = out.with_extension("reanalysed");
+    let _ = std::fs::remove_dir_all(&re);
+    let o = Command::new(env!("CARGO_BIN_EXE_pfsm"))
+        .args(["reproduce", "--reanalyse"])
+        .arg(&out)
+        .arg("--out")
+        .arg(&re)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        std::fs::read(out.join("cases.csv")).unwrap(),
+        std::fs::read(re.join("cases.csv")).unwrap(),
+        "a reanalysis with the same estimators changed cases.csv"
+    );
+    assert!(
+        !re.join("design-0").exists(),
+        "a reanalysis simulates nothing"
+    );
+    // Not a reproduction's folder: a clear error naming the file.
+    let o = Command::new(env!("CARGO_BIN_EXE_pfsm"))
+        .args(["reproduce", "--reanalyse"])
+        .arg(re.join("design-0"))
+        .arg("--out")
+        .arg(&re)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "{stderr}");
+    assert!(stderr.contains("results.json"), "{stderr}");
     let _ = std::fs::remove_dir_all(&out);
     let _ = std::fs::remove_dir_all(&again);
+    let _ = std::fs::remove_dir_all(&re);
 }
 
 /// Grid exploration: the designs, behaviour data and truths are that mission's (negative

@@ -145,6 +145,12 @@ impl DecisionData {
             .map(|st| target.state_of(st).map(usize::from))
             .collect();
         let mut distributions = control.map(|_| Distributions::new(machine));
+        // Only where a step needs one Q (no condition reads the neighbour count): with the
+        // neighbour count lumped, each step asks for every action's Q and the table is larger
+        // than the steps it would save (measured: 14 → 16.5 ms on the bench's 4-state data).
+        let mut memo = control
+            .filter(|c| !c.model.resolution.reads_neighbours)
+            .map(|c| ActionValues::new(horizon, c.plan.len(), machine.len()));
         for e in &self.episodes {
             episodes[e.run] += 1.0;
             let row = e.run * horizon;
@@ -181,6 +187,14 @@ impl DecisionData {
                             } else {
                                 None
                             };
+                            let x = (j, o, k);
+                            let xi = c.plan.index(j, false, o, k);
+                            let mut q_of = |to: (usize, bool)| match memo.as_mut() {
+                                Some(m) => m.get(tau, xi, to, || {
+                                    c.model.action_value(c.plan, c.values, tau, x, to)
+                                }),
+                                None => c.model.action_value(c.plan, c.values, tau, x, to),
+                            };
                             if step.entering
                                 || t == 0
                                 || !c.model.resolution.lumps(step.observation)
@@ -191,23 +205,13 @@ impl DecisionData {
                                     o,
                                     k,
                                 ));
-                                q = logged.map_or(0.0, |to| {
-                                    c.model.action_value(c.plan, c.values, tau, (j, o, k), to)
-                                });
+                                q = logged.map_or(0.0, &mut q_of);
                             } else {
                                 let d = distributions
                                     .as_mut()
                                     .map(|d| *d.get(j, step.observation))
                                     .unwrap_or(TransitionDistribution::STAY);
-                                (v, q) = c.model.values_at(
-                                    c.plan,
-                                    c.values,
-                                    machine,
-                                    &d,
-                                    tau,
-                                    (j, o, k),
-                                    logged,
-                                );
+                                (v, q) = ObservationModel::values_at(machine, &d, j, logged, q_of);
                             }
                             v *= c.scale;
                             q *= c.scale;
@@ -230,6 +234,43 @@ impl DecisionData {
             s,
             p,
             episodes,
+        }
+    }
+}
+
+/// Q^τ(x, a) computed once per (τ, x, destination): with every episode as long as the run, the
+/// robots of all runs meet the same few (τ, x) at each step.
+struct ActionValues {
+    /// Destination slots: stay, then enter each target state.
+    slots: usize,
+    len: usize,
+    /// NaN where not computed yet.
+    values: Vec<f64>,
+}
+
+impl ActionValues {
+    fn new(horizon: usize, len: usize, states: usize) -> Self {
+        let slots = states + 1;
+        ActionValues {
+            slots,
+            len,
+            values: vec![f64::NAN; (horizon + 1) * len * slots],
+        }
+    }
+
+    /// Q for destination `to` at (τ, x), computed by `f` the first time.
+    #[inline]
+    fn get(&mut self, tau: usize, x: usize, to: (usize, bool), f: impl FnOnce() -> f64) -> f64 {
+        let slot = if to.1 { 1 + to.0 } else { 0 };
+        let i = (tau * self.len + x) * self.slots + slot;
+        match self.values.get(i) {
+            Some(v) if !v.is_nan() => *v,
+            Some(_) => {
+                let v = f();
+                self.values[i] = v;
+                v
+            }
+            None => f(),
         }
     }
 }

@@ -737,30 +737,27 @@ impl ObservationModel {
             return values.at(tau).get(plan.index(j, false, o, k));
         }
         let d = TransitionDistribution::of_state(&machine.states()[j], observed, false);
-        self.values_at(plan, values, machine, &d, tau, x, None).0
+        Self::values_at(machine, &d, j, None, |to| {
+            self.action_value(plan, values, tau, x, to)
+        })
+        .0
     }
 
-    /// V^τ(x) and Q^τ(x, a) of a non-entering x with the action distribution `d` of the exact
-    /// observation, and the logged action leading to `logged` (Q = 0 without one): each Q is
-    /// computed once and serves both.
-    #[allow(clippy::too_many_arguments)]
+    /// V^τ(x) and Q^τ(x, a) of a non-entering x in target state `j` with the action distribution
+    /// `d` of the exact observation, and the logged action leading to `logged` (Q = 0 without
+    /// one), from `q_of(to)` = Q^τ(x, a → to): each Q is asked for once and serves both.
     #[inline]
     pub fn values_at(
-        &self,
-        plan: &Plan,
-        values: &Values,
         machine: &Machine,
         d: &TransitionDistribution,
-        tau: usize,
-        x: (usize, usize, usize),
+        j: usize,
         logged: Option<(usize, bool)>,
+        mut q_of: impl FnMut((usize, bool)) -> f64,
     ) -> (f64, f64) {
-        let j = x.0;
         let mut q = 0.0;
-        let mut v = 0.0;
         let mut found = logged.is_none();
-        let stay = self.action_value(plan, values, tau, x, (j, false));
-        v += d.stay * stay;
+        let stay = q_of((j, false));
+        let mut v = d.stay * stay;
         if logged == Some((j, false)) {
             q = stay;
             found = true;
@@ -768,7 +765,7 @@ impl ObservationModel {
         for (t, &p) in machine.states()[j].transitions.iter().zip(d.takes()) {
             let to = (t.destination as usize, true);
             if p > 0.0 || (!found && logged == Some(to)) {
-                let value = self.action_value(plan, values, tau, x, to);
+                let value = q_of(to);
                 v += p * value;
                 if !found && logged == Some(to) {
                     q = value;
@@ -778,7 +775,7 @@ impl ObservationModel {
         }
         if !found {
             if let Some(to) = logged {
-                q = self.action_value(plan, values, tau, x, to);
+                q = q_of(to);
             }
         }
         (v, q)
@@ -863,7 +860,13 @@ impl Row<'_> {
     /// V^τ(x).
     #[inline]
     pub fn get(&self, x: usize) -> f64 {
-        self.base[x] + self.extra * self.step[x]
+        // Before the induction settled (every τ of a chain that never does) the increment is not
+        // read at all.
+        if self.extra == 0.0 {
+            self.base[x]
+        } else {
+            self.base[x] + self.extra * self.step[x]
+        }
     }
 }
 
