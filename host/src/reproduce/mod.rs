@@ -244,15 +244,52 @@ pub enum ReproduceError {
     Reanalyse { path: PathBuf, what: String },
 }
 
+/// Every modified machine of every subject (removals, then variations) with every estimator's
+/// estimate, one subject's evidence at a time; a reanalysis regenerates the same cases.
+pub fn estimate_cases(
+    subjects: &[subjects::Subject],
+    settings: &Settings,
+    stage: &str,
+    progress: &dyn Progress,
+) -> Result<Vec<results::Case>, ReproduceError> {
+    use crate::estimate::Evidence;
+
+    let seeds = settings.seeds();
+    progress.stage(stage, subjects.len() as u64);
+    let mut cases = Vec::new();
+    for s in subjects {
+        let data = s.load()?;
+        let evidence = Evidence::new(&data);
+        let history = crate::analyzer::History::from_dataset(&data);
+        let modified = modifications::prunings(s.index, &s.machine)
+            .into_iter()
+            .chain(modifications::variations(
+                s.index,
+                &evidence,
+                seeds.variation,
+            ));
+        for m in modified {
+            let estimates = experiment::estimates(
+                &evidence,
+                &history,
+                &m,
+                settings.interval_resamples,
+                seeds.interval.wrapping_add(cases.len() as u64),
+            );
+            cases.push(results::Case::new(m, estimates));
+        }
+        progress.tick();
+    }
+    Ok(cases)
+}
+
 /// Runs the whole reproduction and writes its outputs into `settings.out`.
 pub fn run(
     settings: &Settings,
     quick: bool,
     progress: &dyn Progress,
 ) -> Result<results::Report, ReproduceError> {
-    use crate::estimate::Evidence;
     use modifications::Kind;
-    use results::Case;
 
     let start = std::time::Instant::now();
     std::fs::create_dir_all(&settings.out).map_err(|source| ReproduceError::CreateDir {
@@ -289,32 +326,8 @@ pub fn run(
     }
     progress.note(&format!("{} machines selected", subjects.len()));
 
-    // 2–3. Modified machines and their estimates, one subject's evidence at a time.
-    progress.stage("estimating", subjects.len() as u64);
-    let mut cases = Vec::new();
-    for s in &subjects {
-        let data = s.load()?;
-        let evidence = Evidence::new(&data);
-        let history = crate::analyzer::History::from_dataset(&data);
-        let modified = modifications::prunings(s.index, &s.machine)
-            .into_iter()
-            .chain(modifications::variations(
-                s.index,
-                &evidence,
-                seeds.variation,
-            ));
-        for m in modified {
-            let estimates = experiment::estimates(
-                &evidence,
-                &history,
-                &m,
-                settings.interval_resamples,
-                seeds.interval.wrapping_add(cases.len() as u64),
-            );
-            cases.push(Case::new(m, estimates));
-        }
-        progress.tick();
-    }
+    // 2–3. Modified machines and their estimates.
+    let mut cases = estimate_cases(&subjects, settings, "estimating", progress)?;
 
     // Screening of the parameter variations.
     let variations: Vec<usize> = (0..cases.len())

@@ -11,13 +11,12 @@ use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 
-use super::experiment::{self, Screening};
-use super::modifications::{self, Kind};
-use super::results::{self, Case, Report};
+use super::experiment::Screening;
+use super::modifications::Kind;
+use super::results::{self, Report};
 use super::subjects::Subject;
 use super::{Progress, ReproduceError, Settings};
 use crate::campaign::Summary;
-use crate::estimate::Evidence;
 
 /// What a reanalysis needs from an earlier `results.json`.
 #[derive(Debug, Deserialize)]
@@ -94,7 +93,6 @@ pub fn reanalyse(
     };
     settings.mission = old.mission;
     let resolution = settings.run_config().mission.score.resolution();
-    let seeds = settings.seeds();
     let subjects: Vec<Subject> = old
         .subjects
         .into_iter()
@@ -119,58 +117,30 @@ pub fn reanalyse(
         })
         .collect::<Result<_, ReproduceError>>()?;
 
-    progress.stage("re-estimating", subjects.len() as u64);
-    let mut cases: Vec<Case> = Vec::new();
-    let mut stored = old.cases.into_iter();
-    for s in &subjects {
-        let data = s.load()?;
-        let evidence = Evidence::new(&data);
-        let history = crate::analyzer::History::from_dataset(&data);
-        let modified = modifications::prunings(s.index, &s.machine)
-            .into_iter()
-            .chain(modifications::variations(
-                s.index,
-                &evidence,
-                seeds.variation,
-            ));
-        for m in modified {
-            let Some(before) = stored.next() else {
-                return Err(fail(format!(
-                    "fewer cases than the reproduction's rules generate (machine {}, {})",
-                    s.index, m.label
-                )));
-            };
-            if before.subject != m.subject
-                || before.label != m.label
-                || before.machine != m.machine.to_string()
-            {
-                return Err(fail(format!(
-                    "case of machine {} `{}` does not match the regenerated `{}` of machine {}: \
-                     the file comes from another version of the modification rules",
-                    before.subject, before.label, m.label, m.subject
-                )));
-            }
-            let estimates = experiment::estimates(
-                &evidence,
-                &history,
-                &m,
-                settings.interval_resamples,
-                seeds.interval.wrapping_add(cases.len() as u64),
-            );
-            let mut case = Case::new(m, estimates);
-            case.screening = before.screening;
-            if let Some(truth) = before.truth {
-                case.set_truth_summary(truth, resolution);
-            }
-            cases.push(case);
-        }
-        progress.tick();
-    }
-    if let Some(extra) = stored.next() {
+    let mut cases = super::estimate_cases(&subjects, &settings, "re-estimating", progress)?;
+    if cases.len() != old.cases.len() {
         return Err(fail(format!(
-            "more cases than the reproduction's rules generate (machine {}, {})",
-            extra.subject, extra.label
+            "{} cases, but the reproduction's rules generate {} from its machines",
+            old.cases.len(),
+            cases.len()
         )));
+    }
+    for (case, before) in cases.iter_mut().zip(old.cases) {
+        let m = &case.modified;
+        if before.subject != m.subject
+            || before.label != m.label
+            || before.machine != m.machine.to_string()
+        {
+            return Err(fail(format!(
+                "case of machine {} `{}` does not match the regenerated `{}` of machine {}: \
+                 the file comes from another version of the modification rules",
+                before.subject, before.label, m.label, m.subject
+            )));
+        }
+        case.screening = before.screening;
+        if let Some(truth) = before.truth {
+            case.set_truth_summary(truth, resolution);
+        }
     }
     std::fs::create_dir_all(out).map_err(|source| ReproduceError::CreateDir {
         path: out.to_path_buf(),
