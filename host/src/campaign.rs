@@ -13,6 +13,8 @@ use std::path::{Path, PathBuf};
 use pfsm_shared::Machine;
 use rayon::prelude::*;
 use serde::Serialize;
+
+use crate::manifest::{FaultRates, MachineEntry, Manifest, RunEntry};
 use sim_hal::{Mode, RunConfig};
 
 /// Why a campaign could not run or write its files.
@@ -222,39 +224,46 @@ impl Campaign {
             .collect()
     }
 
-    /// The manifest as JSON.
-    pub fn manifest(&self, results: &[RunResult]) -> serde_json::Value {
+    /// The manifest of the campaign's folder.
+    pub fn manifest(&self, results: &[RunResult]) -> Manifest {
         let c = &self.config;
-        let summaries = self.summaries(results);
-        let machines: Vec<serde_json::Value> = self
+        let machines = self
             .machines
             .iter()
-            .zip(&summaries)
+            .zip(self.summaries(results))
             .enumerate()
-            .map(|(m, (machine, s))| {
-                serde_json::json!({ "index": m, "machine": machine.to_string(), "summary": s })
+            .map(|(index, (machine, summary))| MachineEntry {
+                index,
+                machine: machine.to_string(),
+                summary: Some(summary),
             })
             .collect();
-        serde_json::json!({
-            "mission": c.mission.kind.name(),
-            "rab_range_m": c.mission.rab_range,
-            "light_intensity": c.mission.light.map_or(0.0, |l| l.intensity),
-            "robots": c.mission.robots,
-            "steps": c.mission.steps,
-            "control_period_ms": pfsm_shared::robot::CONTROL_PERIOD_MS,
-            "mode": match c.mode { Mode::Firmware => "firmware", Mode::Direct => "direct" },
-            "faults": {
-                "nack_chance": c.faults.bus.nack_chance,
-                "drop_chance": c.faults.bus.drop_chance,
-                "corrupt_chance": c.faults.bus.corrupt_chance,
-                "absent_ground": c.faults.absent_ground,
-            },
-            "seed": self.seed,
-            "runs_per_machine": self.runs,
-            "seed_rule": "run i of machine m: run number m*runs+i, seed = seed+i; robot r's controller seed = sim_hal::swarm::robot_seed(seed, r)",
-            "machines": machines,
-            "runs": results,
-        })
+        Manifest {
+            mission: c.mission.kind.name().to_owned(),
+            rab_range_m: Some(c.mission.rab_range),
+            light_intensity: Some(c.mission.light.map_or(0.0, |l| l.intensity)),
+            robots: c.mission.robots,
+            steps: c.mission.steps,
+            control_period_ms: pfsm_shared::robot::CONTROL_PERIOD_MS,
+            mode: match c.mode {
+                Mode::Firmware => "firmware",
+                Mode::Direct => "direct",
+            }
+            .to_owned(),
+            faults: Some(FaultRates {
+                nack_chance: c.faults.bus.nack_chance,
+                drop_chance: c.faults.bus.drop_chance,
+                corrupt_chance: c.faults.bus.corrupt_chance,
+                absent_ground: c.faults.absent_ground.clone(),
+            }),
+            seed: Some(self.seed),
+            runs_per_machine: self.runs as usize,
+            seed_rule: "run i of machine m: run number m*runs+i, seed = seed+i; robot r's controller seed = sim_hal::swarm::robot_seed(seed, r)".to_owned(),
+            firings: None,
+            sources: Vec::new(),
+            machines,
+            runs: results.iter().map(RunEntry::from).collect(),
+        }
     }
 
     fn write_manifest(&self, dir: &Path, results: &[RunResult]) -> Result<PathBuf, CampaignError> {

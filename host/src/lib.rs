@@ -15,6 +15,7 @@
 //! | [`fidelity`] | this simulator against ARGoS3: reference tables, Pearson's r, distances in ARGoS sds |
 //! | [`import`] | AutoMoDe's own execution traces as the project's run dumps |
 //! | [`improve`] | iterative improvement of a machine, screening its neighbours by estimate |
+//! | [`manifest`] | `manifest.json`: a folder of run dumps' mission, machines and runs, as one typed document |
 //! | `mcap_export` | a dump as an MCAP file for Foxglove (feature `mcap`, on by default) |
 //! | [`ope`] | the generic off-policy evaluation core |
 //! | [`report`] | figures (box plots, convergence, occupancy) drawn with plotters |
@@ -34,6 +35,7 @@ pub mod estimator;
 pub mod fidelity;
 pub mod import;
 pub mod improve;
+pub mod manifest;
 #[cfg(feature = "mcap")]
 pub mod mcap_export;
 pub mod ope;

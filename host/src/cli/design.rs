@@ -8,6 +8,7 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use serde::Serialize;
 use sim_hal::{Mission, Mode, RunConfig};
 
 use crate::cli::mission::MissionChoice;
@@ -160,16 +161,31 @@ pub fn run(args: DesignArgs) -> Result<i32> {
     let dump_bytes = simulator.dump_bytes();
 
     if args.json {
-        let mut doc = output::summary(&result, &info);
-        doc["iterations_log"] = output::iteration_log(&result).into();
-        doc["out"] = serde_json::json!(args.out);
-        doc["wall_seconds"] = seconds.into();
-        doc["dump_bytes"] = dump_bytes.into();
+        let doc = DesignReport {
+            summary: output::summary(&result, &info),
+            dump_bytes,
+            iterations_log: output::iteration_log(&result),
+            out: &args.out,
+            wall_seconds: seconds,
+        };
         println!("{}", serde_json::to_string_pretty(&doc)?);
     } else {
         print!("{}", report(&result, &info, seconds, dump_bytes, &args));
     }
     Ok(0)
+}
+
+/// `pfsm design --json`: `design.json`'s fields, then what only the run itself knows.
+#[derive(Serialize)]
+struct DesignReport<'a> {
+    #[serde(flatten)]
+    summary: output::DesignSummary,
+    /// Bytes of run dumps written (0 with `--no-dumps`).
+    dump_bytes: u64,
+    /// `iterations.jsonl`'s lines.
+    iterations_log: Vec<output::IterationEntry>,
+    out: &'a std::path::Path,
+    wall_seconds: f64,
 }
 
 fn stop_reason(stop: DesignStop) -> &'static str {

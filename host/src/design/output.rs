@@ -23,7 +23,7 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 use sim_hal::{Mode, RunConfig};
 
-use super::irace::{DesignResult, DesignSettings, IterationLog};
+use super::irace::{DesignResult, DesignSettings, DesignStop, IterationLog};
 use super::simulated::{run_file, RUNS_DIR};
 
 pub const DESIGN_JSON: &str = "design.json";
@@ -114,18 +114,40 @@ pub struct DesignInfo<'a> {
 }
 
 /// An elite as the files list it.
-#[derive(Serialize)]
-struct EliteEntry {
-    candidate: usize,
-    machine: String,
-    mean_score: f64,
-    runs: usize,
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct EliteEntry {
+    pub candidate: usize,
+    /// Its AutoMoDe string.
+    pub machine: String,
+    /// Mean score over its runs so far.
+    pub mean_score: f64,
+    pub runs: usize,
 }
 
 /// One line of `iterations.jsonl`: the iteration's log, its elites spelt out (machine, mean
-/// score and runs so far) and the evaluations spent so far.
-fn iteration_entry(result: &DesignResult, log: &IterationLog, used: u64) -> serde_json::Value {
-    let elites: Vec<EliteEntry> = log
+/// score and runs so far) and the evaluations spent so far. Fields in alphabetical order, the
+/// order the files have always had.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct IterationEntry {
+    /// B_j.
+    pub budget: u64,
+    /// N_j, the elites included.
+    pub candidates: usize,
+    /// The elites after the race, best first.
+    pub elites: Vec<EliteEntry>,
+    /// Evaluations the race spent.
+    pub evaluations: u64,
+    /// Evaluations spent by the end of this iteration.
+    pub evaluations_used: u64,
+    pub iteration: usize,
+    pub new_candidates: usize,
+    /// `min-survivors`, `budget`, `no-elimination` or `instances-exhausted`.
+    pub race_stop: &'static str,
+    pub soft_restart: bool,
+}
+
+fn iteration_entry(result: &DesignResult, log: &IterationLog, used: u64) -> IterationEntry {
+    let elites = log
         .elites
         .iter()
         .zip(&log.mean_scores)
@@ -139,20 +161,21 @@ fn iteration_entry(result: &DesignResult, log: &IterationLog, used: u64) -> serd
                 .count(),
         })
         .collect();
-    let mut entry = serde_json::to_value(log).expect("iteration logs are plain data");
-    if let Some(map) = entry.as_object_mut() {
-        map.remove("mean_scores");
-        map.insert("evaluations_used".into(), used.into());
-        map.insert(
-            "elites".into(),
-            serde_json::to_value(elites).expect("elites are plain data"),
-        );
+    IterationEntry {
+        budget: log.budget,
+        candidates: log.candidates,
+        elites,
+        evaluations: log.evaluations,
+        evaluations_used: used,
+        iteration: log.iteration,
+        new_candidates: log.new_candidates,
+        race_stop: log.race_stop.name(),
+        soft_restart: log.soft_restart,
     }
-    entry
 }
 
 /// The entries of `iterations.jsonl`, one per iteration.
-pub fn iteration_log(result: &DesignResult) -> Vec<serde_json::Value> {
+pub fn iteration_log(result: &DesignResult) -> Vec<IterationEntry> {
     let mut used = 0;
     result
         .iterations
@@ -164,10 +187,36 @@ pub fn iteration_log(result: &DesignResult) -> Vec<serde_json::Value> {
         .collect()
 }
 
+/// `design.json`: what the design ran on and its final elites. Fields in alphabetical order,
+/// the order the file has always had.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct DesignSummary {
+    pub budget: u64,
+    /// Candidates sampled over the design, the first iteration's included.
+    pub candidates: usize,
+    pub control_period_ms: u16,
+    /// True if every run's dump was kept.
+    pub dumps: bool,
+    /// The final elites, best first.
+    pub elites: Vec<EliteEntry>,
+    pub evaluations_used: u64,
+    pub iterations: usize,
+    pub mission: String,
+    /// `firmware` or `direct`.
+    pub mode: &'static str,
+    pub robots: usize,
+    /// How a run's seeds follow from its evaluation, in words.
+    pub run_rule: &'static str,
+    pub seed: u64,
+    pub space: String,
+    pub steps: u32,
+    pub stop: DesignStop,
+}
+
 /// `design.json`.
-pub fn summary(result: &DesignResult, info: &DesignInfo<'_>) -> serde_json::Value {
+pub fn summary(result: &DesignResult, info: &DesignInfo<'_>) -> DesignSummary {
     let c = info.config;
-    let elites: Vec<EliteEntry> = result
+    let elites = result
         .elites
         .iter()
         .map(|e| EliteEntry {
@@ -177,23 +226,26 @@ pub fn summary(result: &DesignResult, info: &DesignInfo<'_>) -> serde_json::Valu
             runs: e.evaluations,
         })
         .collect();
-    serde_json::json!({
-        "mission": info.mission,
-        "space": info.space,
-        "robots": c.mission.robots,
-        "steps": c.mission.steps,
-        "control_period_ms": pfsm_shared::robot::CONTROL_PERIOD_MS,
-        "mode": match c.mode { Mode::Firmware => "firmware", Mode::Direct => "direct" },
-        "budget": info.settings.budget,
-        "seed": info.settings.seed,
-        "evaluations_used": result.evaluations_used,
-        "stop": result.stop,
-        "iterations": result.iterations.len(),
-        "candidates": result.candidates.len(),
-        "dumps": info.dumps,
-        "run_rule": "evaluation e is run number e, seeded with its instance's seed; robot r's controller seed = sim_hal::swarm::robot_seed(seed, r)",
-        "elites": elites,
-    })
+    DesignSummary {
+        budget: info.settings.budget,
+        candidates: result.candidates.len(),
+        control_period_ms: pfsm_shared::robot::CONTROL_PERIOD_MS,
+        dumps: info.dumps,
+        elites,
+        evaluations_used: result.evaluations_used,
+        iterations: result.iterations.len(),
+        mission: info.mission.to_owned(),
+        mode: match c.mode {
+            Mode::Firmware => "firmware",
+            Mode::Direct => "direct",
+        },
+        robots: c.mission.robots,
+        run_rule: "evaluation e is run number e, seeded with its instance's seed; robot r's controller seed = sim_hal::swarm::robot_seed(seed, r)",
+        seed: info.settings.seed,
+        space: info.space.to_owned(),
+        steps: c.mission.steps,
+        stop: result.stop,
+    }
 }
 
 fn write_file(path: &Path, text: &str) -> Result<(), OutputError> {
@@ -256,7 +308,8 @@ pub fn write(dir: &Path, result: &DesignResult, info: &DesignInfo<'_>) -> Result
 
     let mut lines = String::new();
     for entry in iteration_log(result) {
-        let _ = writeln!(lines, "{entry}");
+        let line = serde_json::to_string(&entry).expect("iteration entries are plain data");
+        let _ = writeln!(lines, "{line}");
     }
     write_file(&dir.join(ITERATIONS), &lines)?;
 

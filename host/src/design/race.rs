@@ -71,6 +71,18 @@ pub enum RaceStop {
     InstancesExhausted,
 }
 
+impl RaceStop {
+    /// The name the files give it.
+    pub fn name(self) -> &'static str {
+        match self {
+            RaceStop::MinSurvivors => "min-survivors",
+            RaceStop::Budget => "budget",
+            RaceStop::NoElimination => "no-elimination",
+            RaceStop::InstancesExhausted => "instances-exhausted",
+        }
+    }
+}
+
 /// What a race ends with.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RaceOutcome {

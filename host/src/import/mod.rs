@@ -14,13 +14,11 @@ use pfsm_shared::trace::{
     encode_run, End, Header, RunRecord, Step, TraceWriter, FORMAT_VERSION, MAX_FRAME,
 };
 use pfsm_shared::Machine;
-use serde_json::json;
 
 use crate::campaign::{dump_name, summarise, MANIFEST};
+use crate::manifest::{FiringsOnly, MachineEntry, Manifest, RunEntry, Source};
 
-/// The manifest key that says how a step's `fired` is to be read.
-pub const FIRINGS_KEY: &str = "firings";
-/// Its value for imports whose firings name the destination only: the likelihood of a firing
+/// The manifest's `firings` value for imports whose firings name the destination only: the likelihood of a firing
 /// is then the probability of reaching its destination (a sum over the state's transitions that
 /// lead there).
 pub const DESTINATION_FIRINGS: &str = "destination";
@@ -134,49 +132,54 @@ pub fn run_dump(
 
 /// The manifest of an import, in the shape `pfsm simulate` writes (one machine, its runs), plus
 /// where the runs came from and how firings are recorded.
-pub fn manifest(machine: &Machine, runs: &[ImportedRun], how: &Provenance) -> serde_json::Value {
+pub fn manifest(machine: &Machine, runs: &[ImportedRun], how: &Provenance) -> Manifest {
     let scores: Vec<f64> = runs.iter().map(|r| r.score).collect();
     let robots = runs.first().map_or(0, |r| r.robots.len());
     let steps = runs
         .first()
         .and_then(|r| r.robots.first())
         .map_or(0, Vec::len);
-    let mut sources: Vec<serde_json::Value> = Vec::new();
+    let mut sources: Vec<Source> = Vec::new();
     for r in runs {
         let file = r.source.display().to_string();
         match sources.last_mut() {
-            Some(s) if s["file"] == file.as_str() => {
-                s["runs"] = json!(s["runs"].as_u64().unwrap_or(0) + 1);
-            }
-            _ => sources.push(json!({ "file": file, "runs": 1 })),
+            Some(s) if s.file == file => s.runs += 1,
+            _ => sources.push(Source { file, runs: 1 }),
         }
     }
-    json!({
-        "mission": how.mission,
-        "robots": robots,
-        "steps": steps,
-        "control_period_ms": how.control_period_ms,
-        "mode": format!("import-{}", how.format),
-        "seed": null,
-        "runs_per_machine": runs.len(),
-        "seed_rule": "each run's own seed as its source printed it (null when not printed); headers carry it, 0 when unknown",
-        (FIRINGS_KEY): DESTINATION_FIRINGS,
-        "sources": sources,
-        "machines": [{
-            "index": 0,
-            "machine": machine.to_string(),
-            "summary": if scores.is_empty() { serde_json::Value::Null } else { json!(summarise(&scores)) },
+    Manifest {
+        mission: how.mission.clone(),
+        rab_range_m: None,
+        light_intensity: None,
+        robots,
+        steps: u32::try_from(steps).unwrap_or(u32::MAX),
+        control_period_ms: how.control_period_ms,
+        mode: format!("import-{}", how.format),
+        faults: None,
+        seed: None,
+        runs_per_machine: runs.len(),
+        seed_rule: "each run's own seed as its source printed it (null when not printed); headers carry it, 0 when unknown".to_owned(),
+        firings: Some(DESTINATION_FIRINGS.to_owned()),
+        sources,
+        machines: vec![MachineEntry {
+            index: 0,
+            machine: machine.to_string(),
+            summary: (!scores.is_empty()).then(|| summarise(&scores)),
         }],
-        "runs": runs.iter().enumerate().map(|(i, r)| json!({
-            "run": i,
-            "machine": 0,
-            "seed": r.seed,
-            "score": r.score,
-            "faulted_steps": 0,
-            "dropped_frames": 0,
-            "file": dump_name(i as u32),
-        })).collect::<Vec<_>>(),
-    })
+        runs: runs
+            .iter()
+            .enumerate()
+            .map(|(i, r)| RunEntry {
+                run: i as u32,
+                machine: 0,
+                seed: r.seed,
+                score: r.score,
+                faulted_steps: 0,
+                dropped_frames: 0,
+                file: Some(dump_name(i as u32)),
+            })
+            .collect(),
+    }
 }
 
 /// Writes the runs as `run-NNNNNN.bin` dumps (numbered from 0 in the given order) and the
@@ -254,7 +257,6 @@ pub fn destination_firings(dir: &Path) -> bool {
     let Ok(text) = fs::read_to_string(dir.join(MANIFEST)) else {
         return false;
     };
-    serde_json::from_str::<serde_json::Value>(&text)
-        .map(|v| v[FIRINGS_KEY] == DESTINATION_FIRINGS)
-        .unwrap_or(false)
+    serde_json::from_str::<FiringsOnly>(&text)
+        .is_ok_and(|m| m.firings.as_deref() == Some(DESTINATION_FIRINGS))
 }

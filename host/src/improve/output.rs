@@ -14,7 +14,7 @@
 use std::fs;
 use std::path::Path;
 
-use serde_json::{json, Value};
+use serde::Serialize;
 
 use super::search::Outcome;
 use super::ImproveError;
@@ -30,38 +30,88 @@ fn num(x: Option<f64>) -> String {
     x.map_or(String::new(), |v| format!("{v}"))
 }
 
-/// The report: `best`, `best_mean`, `simulations`, `history` and the settings.
-pub fn report(o: &Outcome) -> Value {
+/// The report (`improve.json`, `pfsm improve --json`): the final machine, the budget used, the
+/// settings and the path of accepted machines. Fields in alphabetical order, the order the file
+/// has always had.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Report {
+    pub alpha: f64,
+    /// The final machine's AutoMoDe string.
+    pub best: String,
+    /// Its mean score over its own runs.
+    pub best_mean: f64,
+    pub budget: u64,
+    /// The accepted machines, start first.
+    pub history: Vec<HistoryEntry>,
+    pub k: usize,
+    pub robots: usize,
+    pub runs_per_machine: u32,
+    pub screen: &'static str,
+    pub screened_neighbours: usize,
+    pub seed: u64,
+    pub simulated_machines: usize,
+    /// Simulations used, every one counted.
+    pub simulations: u64,
+    pub start: String,
+    pub start_mean: f64,
+    pub steps: u32,
+    /// Why the loop ended.
+    pub stop: &'static str,
+}
+
+/// One accepted machine of the path.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct HistoryEntry {
+    /// The change from the previous machine (`null` for the start).
+    pub change: Option<String>,
+    pub iteration: usize,
+    /// The change's kind (`null` for the start).
+    pub kind: Option<&'static str>,
+    pub machine: String,
+    pub mean: f64,
+    /// The acceptance test's p-value (`null` for the start).
+    pub p_value: Option<f64>,
+    pub runs: usize,
+    /// Simulations spent when it became current.
+    pub simulations: u64,
+}
+
+/// The report of an outcome.
+pub fn report(o: &Outcome) -> Report {
     let s = &o.settings;
     let best = o.best();
-    json!({
-        "best": best.machine.to_string(),
-        "best_mean": best.mean,
-        "simulations": o.simulations,
-        "budget": s.budget,
-        "screen": s.screen.name(),
-        "seed": s.seed,
-        "runs_per_machine": s.runs,
-        "k": s.k,
-        "alpha": s.alpha,
-        "robots": s.config.mission.robots,
-        "steps": s.config.mission.steps,
-        "stop": o.stop.name(),
-        "start": o.history[0].machine.to_string(),
-        "start_mean": o.history[0].mean,
-        "simulated_machines": o.simulated.len(),
-        "screened_neighbours": o.neighbours.len(),
-        "history": o.history.iter().map(|h| json!({
-            "iteration": h.iteration,
-            "change": h.change.map(|c| c.to_string()),
-            "kind": h.change.map(|c| c.kind()),
-            "machine": h.machine.to_string(),
-            "mean": h.mean,
-            "runs": h.runs,
-            "simulations": h.simulations,
-            "p_value": h.p_value,
-        })).collect::<Vec<_>>(),
-    })
+    Report {
+        alpha: s.alpha,
+        best: best.machine.to_string(),
+        best_mean: best.mean,
+        budget: s.budget,
+        history: o
+            .history
+            .iter()
+            .map(|h| HistoryEntry {
+                change: h.change.map(|c| c.to_string()),
+                iteration: h.iteration,
+                kind: h.change.map(|c| c.kind()),
+                machine: h.machine.to_string(),
+                mean: h.mean,
+                p_value: h.p_value,
+                runs: h.runs,
+                simulations: h.simulations,
+            })
+            .collect(),
+        k: s.k,
+        robots: s.config.mission.robots,
+        runs_per_machine: s.runs,
+        screen: s.screen.name(),
+        screened_neighbours: o.neighbours.len(),
+        seed: s.seed,
+        simulated_machines: o.simulated.len(),
+        simulations: o.simulations,
+        start: o.history[0].machine.to_string(),
+        start_mean: o.history[0].mean,
+        steps: s.config.mission.steps,
+        stop: o.stop.name(),
+    }
 }
 
 /// Writes the report, the final machine, the path and the neighbours into `dir` (the dumps are

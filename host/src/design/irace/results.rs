@@ -65,12 +65,7 @@ pub struct IterationLog {
 }
 
 fn serialize_race_stop<S: serde::Serializer>(r: &RaceStop, s: S) -> Result<S::Ok, S::Error> {
-    s.serialize_str(match r {
-        RaceStop::MinSurvivors => "min-survivors",
-        RaceStop::Budget => "budget",
-        RaceStop::NoElimination => "no-elimination",
-        RaceStop::InstancesExhausted => "instances-exhausted",
-    })
+    s.serialize_str(r.name())
 }
 
 /// Why the design ended.
