@@ -23,8 +23,8 @@ use std::time::{Duration, Instant};
 use pfsm_host::episode::DatasetBuilder;
 use pfsm_host::estimate::model::{Plan, Resolution};
 use pfsm_host::estimate::{
-    estimate, evaluate, intervals, Evidence, IntervalSettings, Likelihood, Modification, Setting,
-    Target,
+    estimate, evaluate, intervals, Evidence, IntervalSettings, Likelihood, ModelResampling,
+    Modification, Setting, Target,
 };
 use pfsm_shared::trace::Step;
 use pfsm_shared::{Ground, Machine, Observation};
@@ -229,6 +229,15 @@ fn per_target(name: &str, evidence: &Evidence, targets: &[Target]) {
             black_box(intervals(evidence, t, e, &settings).ok());
         }
     });
+    let linear = IntervalSettings {
+        model: ModelResampling::Linear,
+        ..settings
+    };
+    let fast = best(rounds, || {
+        for (t, e) in targets.iter().zip(&estimations) {
+            black_box(intervals(evidence, t, e, &linear).ok());
+        }
+    });
     let all: Vec<usize> = (0..evidence.decisions.runs).collect();
     let settled: Vec<String> = targets
         .iter()
@@ -251,10 +260,11 @@ fn per_target(name: &str, evidence: &Evidence, targets: &[Target]) {
     );
     println!(
         "{name}: every estimator {:.3} ms per target (one core); bootstrap of them all, {} \
-         resamples, {:.1} ms per target ({} threads)",
+         resamples, {:.1} ms per target refitting the model, {:.1} ms linearised ({} threads)",
         ms(every) / targets.len() as f64,
         settings.resamples,
         ms(boot) / targets.len() as f64,
+        ms(fast) / targets.len() as f64,
         rayon::current_num_threads()
     );
 }

@@ -261,6 +261,7 @@ fn case(
         resamples: o.resamples,
         level: 0.95,
         seed: 1,
+        ..Default::default()
     });
     let outcome: Outcome = improve(start, None, &s, None, &|_| {}).expect("the loop runs");
     let mut path: Vec<PathStep> = Vec::new();

@@ -47,6 +47,7 @@ fn a_harmful_state_is_found_and_its_removal_accepted() {
         resamples: 50,
         level: 0.95,
         seed: 1,
+        ..Default::default()
     });
     let o = improve(&start, None, &s, None, &|_| {}).unwrap();
     assert!(o.simulations <= 24);

@@ -7,7 +7,7 @@ use std::path::Path;
 use pfsm_host::episode::{Dataset, DatasetBuilder};
 use pfsm_host::estimate::{
     evaluate, intervals, Calibration, Estimator, Evidence, IntervalSettings, Likelihood,
-    Modification, Target,
+    ModelResampling, Modification, Target,
 };
 use pfsm_shared::trace::{decode_all, Record};
 use pfsm_shared::{parse, Machine};
@@ -140,6 +140,7 @@ fn a_removal_is_estimated_near_its_simulated_truth_with_intervals() {
         resamples: 200,
         level: 0.95,
         seed: 3,
+        ..Default::default()
     };
     let bounds = intervals(&evidence, &target, &e, &settings).unwrap();
     let again = intervals(&evidence, &target, &e, &settings).unwrap();
@@ -165,6 +166,33 @@ fn a_removal_is_estimated_near_its_simulated_truth_with_intervals() {
         .unwrap();
     let b = model.interval.as_ref().unwrap();
     assert!(b.percentile.lower < b.percentile.upper, "{b:?}");
+
+    // The linearised bootstrap against refitting the model on every resample (the default):
+    // the same resamples, so the bounds differ only by the curvature the expansion drops
+    // (measured here: the lower bound 21% of the width higher, the width 18% less).
+    let linear = IntervalSettings {
+        model: ModelResampling::Linear,
+        ..settings
+    };
+    let fast = intervals(&evidence, &target, &e, &linear).unwrap();
+    let fast = fast.iter().find(|i| i.method == Estimator::Model).unwrap();
+    let l = fast.interval.as_ref().unwrap();
+    assert!(
+        (l.estimate - b.estimate).abs() <= 1e-6 * b.estimate.abs(),
+        "{l:?}"
+    );
+    let width = b.percentile.upper - b.percentile.lower;
+    for (fast, refitted) in [
+        (l.percentile.lower, b.percentile.lower),
+        (l.percentile.upper, b.percentile.upper),
+    ] {
+        assert!(
+            (fast - refitted).abs() <= 0.3 * width,
+            "linear {l:?} against refit {b:?}"
+        );
+    }
+    let narrower = 1.0 - (l.percentile.upper - l.percentile.lower) / width;
+    assert!(narrower.abs() <= 0.3, "linear {l:?} against refit {b:?}");
 }
 
 #[test]

@@ -13,7 +13,7 @@ use super::json::{
 use crate::episode::{self, Dataset};
 use crate::estimate::{
     evaluate, intervals, EstimateInterval, Estimation, Evidence, IntervalSettings, Likelihood,
-    Modification, Rewards, ScoreEstimate, Setting, Target,
+    ModelResampling, Modification, Rewards, ScoreEstimate, Setting, Target,
 };
 use crate::ope::{Diagnostics, Estimate, Evaluation};
 
@@ -92,6 +92,26 @@ pub struct IntervalArgs {
     /// Seed of the bootstrap resampling.
     #[arg(long = "bootstrap-seed", default_value_t = 1)]
     pub bootstrap_seed: u64,
+    /// How a resample's model estimate is recomputed: `linear` expands it in the runs'
+    /// weights (one refit per run), `refit` refits the model on every resample.
+    #[arg(long, value_enum, default_value_t = ModelBootstrap::Linear)]
+    pub model_bootstrap: ModelBootstrap,
+}
+
+/// `--model-bootstrap`'s values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ModelBootstrap {
+    Linear,
+    Refit,
+}
+
+impl From<ModelBootstrap> for ModelResampling {
+    fn from(m: ModelBootstrap) -> Self {
+        match m {
+            ModelBootstrap::Linear => ModelResampling::Linear,
+            ModelBootstrap::Refit => ModelResampling::Refit,
+        }
+    }
 }
 
 impl IntervalArgs {
@@ -100,6 +120,7 @@ impl IntervalArgs {
             resamples: self.resamples,
             level: self.level,
             seed: self.bootstrap_seed,
+            model: self.model_bootstrap.into(),
         })
     }
 }

@@ -118,6 +118,7 @@ pub fn run(args: ImproveArgs) -> Result<i32> {
         resamples: args.resamples,
         level: 0.95,
         seed: 1,
+        ..Default::default()
     });
     // Every input is checked before the output folder is made or anything is simulated.
     improve::search::check(&start, data.as_ref(), &settings)?;

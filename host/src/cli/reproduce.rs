@@ -8,6 +8,7 @@ use anyhow::Result;
 use clap::Args as ClapArgs;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
+use crate::cli::estimate::ModelBootstrap;
 use crate::cli::mission::MissionChoice;
 use crate::reproduce::{self, Progress, Settings};
 
@@ -45,6 +46,9 @@ pub struct Args {
     /// Worker threads (0 = one per core).
     #[arg(long, default_value_t = 0)]
     pub jobs: usize,
+    /// How the intervals' resamples recompute the model estimate (see `pfsm estimate --help`).
+    #[arg(long, value_enum, default_value_t = ModelBootstrap::Linear)]
+    pub model_bootstrap: ModelBootstrap,
     /// Re-estimate the cases of the reproduction in this folder with today's estimators,
     /// keeping its designs, screening and truth runs (no simulation); outputs go to --out.
     #[arg(long, value_name = "DIR", conflicts_with_all = ["quick", "fsms", "behaviour_runs", "design_runs", "design_budget", "machines", "truth_runs"])]
@@ -92,7 +96,12 @@ pub fn run(args: Args) -> Result<i32> {
         let bars = Bars {
             bar: Mutex::new(None),
         };
-        let report = reproduce::reanalyse::reanalyse(earlier, &args.out, &bars)?;
+        let report = reproduce::reanalyse::reanalyse(
+            earlier,
+            &args.out,
+            args.model_bootstrap.into(),
+            &bars,
+        )?;
         if let Some(bar) = bars.bar.lock().expect("progress lock").take() {
             bar.finish_and_clear();
         }
@@ -106,6 +115,7 @@ pub fn run(args: Args) -> Result<i32> {
     s.mission = args.mission.mission.kind();
     s.fsms = args.fsms;
     s.jobs = args.jobs;
+    s.model_resampling = args.model_bootstrap.into();
     if let Some(v) = args.behaviour_runs {
         s.behaviour_runs = v;
     }

@@ -288,7 +288,15 @@ fn centred(
 
 /// The same estimates on a resample of the runs (`runs`, with repetition): naive from the
 /// resample's scores, the per-decision sums of the resample, the model refitted on it.
-pub(crate) fn resampled(evidence: &Evidence, parts: &Parts, runs: &[usize]) -> DecisionResample {
+///
+/// With `influence`, the model is not refitted: its resample value is the first-order
+/// expansion in the runs' multiplicities ([`ModelInfluence`]).
+pub(crate) fn resampled(
+    evidence: &Evidence,
+    parts: &Parts,
+    runs: &[usize],
+    influence: Option<&ModelInfluence>,
+) -> DecisionResample {
     let scores: f64 = runs.iter().map(|&r| evidence.run_scores[r].0).sum();
     let robots: f64 = runs
         .iter()
@@ -309,7 +317,9 @@ pub(crate) fn resampled(evidence: &Evidence, parts: &Parts, runs: &[usize]) -> D
         wdr: centred(naive, n_bar, e.wdr, b.wdr).ok(),
         model: None,
     };
-    if let Some(plan) = &parts.plan {
+    if let Some(influence) = influence {
+        out.model = influence.at(runs);
+    } else if let Some(plan) = &parts.plan {
         let model = evidence.observations.fit(runs, parts.resolution);
         let keep = !reference.uniform;
         let horizon = evidence.decisions.horizon;
@@ -343,4 +353,140 @@ pub(crate) struct DecisionResample {
     pub model: Option<f64>,
     pub dr: Option<f64>,
     pub wdr: Option<f64>,
+}
+
+/// The model estimate on a resample without refitting the model, for the linearised bootstrap.
+///
+/// A resample that takes run r m_r times is the data with weights m_r. The estimate is
+/// F̄(m) · v̂_π(m) / v̂_b(m) with v̂(m) = Σ_r m_r V_r(m) / Σ_r m_r E_r: run r's expected events
+/// V_r under the model fitted with weights m, over its episodes E_r. Everything but V_r(m) is
+/// a plain weighted sum and is computed exactly; V_r(m), a smooth function of the fit's
+/// weighted counts, is expanded to first order, V_r(m) ≈ V_r + Σ_q (m_q − 1) ∂V_r/∂w_q, with
+/// each derivative a forward difference of one refit (the infinitesimal jackknife, Efron 1982;
+/// Davison & Hinkley 1997, §2.7.4): `runs` refits in all instead of one per resample, and a
+/// resample costs O(runs²).
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct ModelInfluence {
+    /// Per run: score, robots, episodes.
+    runs: Vec<(f64, f64, f64)>,
+    /// V_r for the target and the behaviour, at unit weights.
+    target: Vec<f64>,
+    behaviour: Vec<f64>,
+    /// ∂V_r/∂w_q, [q][r], for the target and the behaviour.
+    target_slope: Vec<Vec<f64>>,
+    behaviour_slope: Vec<Vec<f64>>,
+    /// Reward units per model event (where the behaviour's events vanish).
+    scale: f64,
+}
+
+/// The relative step of the forward differences: small against a run's weight of 1, large
+/// against the induction's settling tolerance (1e-10 of a value).
+const WEIGHT_STEP: f64 = 1e-4;
+
+impl ModelInfluence {
+    /// The estimate at the resample that lists `runs` (with repetition).
+    pub(crate) fn at(&self, runs: &[usize]) -> Option<f64> {
+        let mut m = vec![0.0; self.runs.len()];
+        for &r in runs {
+            m[r] += 1.0;
+        }
+        let expanded = |base: &[f64], slope: &[Vec<f64>]| -> f64 {
+            let mut total = 0.0;
+            for (r, &mr) in m.iter().enumerate().filter(|(_, &mr)| mr > 0.0) {
+                let mut v = base[r];
+                for (q, &mq) in m.iter().enumerate() {
+                    v += (mq - 1.0) * slope[q][r];
+                }
+                total += mr * v;
+            }
+            total
+        };
+        let (mut w, mut score, mut robots, mut n) = (0.0, 0.0, 0.0, 0.0);
+        for (&mr, &(f, k, e)) in m.iter().zip(&self.runs) {
+            w += mr;
+            score += mr * f;
+            robots += mr * k;
+            n += mr * e;
+        }
+        if n <= 0.0 {
+            return None;
+        }
+        let vt = expanded(&self.target, &self.target_slope) / n;
+        let vb = expanded(&self.behaviour, &self.behaviour_slope) / n;
+        let (naive, n_bar) = (score / w, robots / w);
+        let v = if vb > 0.0 {
+            naive * vt / vb
+        } else {
+            n_bar * self.scale * vt
+        };
+        Some(v).filter(|v| v.is_finite())
+    }
+}
+
+/// The model estimate's expansion in the runs' weights; `None` where the model gives no
+/// estimate (no plan).
+pub(crate) fn model_influence(evidence: &Evidence, parts: &Parts) -> Option<ModelInfluence> {
+    use rayon::prelude::*;
+    let plan = parts.plan.as_ref()?;
+    let reference = behaviour_terms(evidence, parts.resolution)?;
+    let runs = evidence.decisions.runs;
+    let (target, behaviour) = run_values(evidence, plan, reference, parts.resolution, None);
+    let slopes: Vec<(Vec<f64>, Vec<f64>)> = (0..runs)
+        .into_par_iter()
+        .map(|q| {
+            let (t, b) = run_values(evidence, plan, reference, parts.resolution, Some(q));
+            let slope = |moved: Vec<f64>, base: &[f64]| -> Vec<f64> {
+                moved
+                    .iter()
+                    .zip(base)
+                    .map(|(m, v)| (m - v) / WEIGHT_STEP)
+                    .collect()
+            };
+            (slope(t, &target), slope(b, &behaviour))
+        })
+        .collect();
+    let (target_slope, behaviour_slope) = slopes.into_iter().unzip();
+    Some(ModelInfluence {
+        runs: (0..runs)
+            .map(|r| {
+                let (f, k) = evidence.run_scores[r];
+                (f, f64::from(k), reference.episodes[r])
+            })
+            .collect(),
+        target,
+        behaviour,
+        target_slope,
+        behaviour_slope,
+        scale: reference.scale,
+    })
+}
+
+/// Each run's expected events V_r for the target and the behaviour, under the model fitted
+/// with every run at weight 1, or run `moved` at 1 + [`WEIGHT_STEP`].
+fn run_values(
+    evidence: &Evidence,
+    plan: &Plan,
+    reference: &BehaviourTerms,
+    resolution: Resolution,
+    moved: Option<usize>,
+) -> (Vec<f64>, Vec<f64>) {
+    let weight = |r: usize| {
+        if Some(r) == moved {
+            1.0 + WEIGHT_STEP
+        } else {
+            1.0
+        }
+    };
+    let runs = evidence.decisions.runs;
+    let model = evidence
+        .observations
+        .fit_weighted((0..runs).map(|r| (r, weight(r))), resolution);
+    let keep = !reference.uniform;
+    let horizon = evidence.decisions.horizon;
+    let values_t = model.values(plan, horizon, keep);
+    let values_b = model.values(&reference.plan, horizon, keep);
+    (
+        initial_values(evidence, &model, plan, &values_t),
+        initial_values(evidence, &model, &reference.plan, &values_b),
+    )
 }

@@ -23,6 +23,8 @@ pub struct IntervalSettings {
     pub resamples: usize,
     pub level: f64,
     pub seed: u64,
+    /// How the model estimate is recomputed on a resample.
+    pub model: ModelResampling,
 }
 
 impl Default for IntervalSettings {
@@ -31,6 +33,30 @@ impl Default for IntervalSettings {
             resamples: 1000,
             level: 0.95,
             seed: 1,
+            model: ModelResampling::Refit,
+        }
+    }
+}
+
+/// How a resample's model estimate is obtained.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ModelResampling {
+    /// Refit the observation model on the resample's runs and redo both inductions: exact,
+    /// one fit per resample (about a second for 1,000 resamples of ten runs).
+    Refit,
+    /// The estimate's expansion in the runs' weights, from one refit per run (the
+    /// infinitesimal jackknife): resamples cost a sum, but the fit's curvature is dropped, and
+    /// it is not small: on the canonical machine's removal of phototaxis (ten runs) the
+    /// linear percentile interval is 18% narrower than the refitted one, its lower bound 21%
+    /// of the width higher. Fast screening, not the reported intervals.
+    Linear,
+}
+
+impl ModelResampling {
+    pub fn name(self) -> &'static str {
+        match self {
+            ModelResampling::Refit => "refit",
+            ModelResampling::Linear => "linear",
         }
     }
 }
@@ -126,6 +152,13 @@ pub fn intervals(
     };
     let more = super::beyond::beyond(evidence, target, &exact);
     let supported = estimation.support.is_ok();
+    let influence = match settings.model {
+        ModelResampling::Linear => more
+            .parts
+            .as_ref()
+            .and_then(|parts| super::beyond::model_influence(evidence, parts)),
+        ModelResampling::Refit => None,
+    };
 
     let statistic = |sample: &[usize], out: &mut [Option<f64>]| {
         let k = sample.len() as f64;
@@ -190,7 +223,7 @@ pub fn intervals(
         let beyond = more
             .parts
             .as_ref()
-            .map(|parts| resampled(evidence, parts, sample))
+            .map(|parts| resampled(evidence, parts, sample, influence.as_ref()))
             .unwrap_or_default();
         for (slot, method) in out.iter_mut().zip(Estimator::EVALUATED) {
             *slot = match method {

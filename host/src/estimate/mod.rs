@@ -41,7 +41,7 @@ pub use decisions::{
     ControlVariates, DecisionData, DecisionEpisode, DecisionEstimates, DecisionStep, DecisionSums,
 };
 pub use evidence::{EpisodeSummary, EpisodeWeights, Evidence, KeyProbabilities};
-pub use interval::{intervals, EstimateInterval, IntervalSettings};
+pub use interval::{intervals, EstimateInterval, IntervalSettings, ModelResampling};
 pub use likelihood::{Context, Likelihood, UnknownLikelihood, Unsupported};
 pub use paper::{estimate, evaluate, Estimation, NoEstimate, ScoreEstimate, StateEstimate};
 pub use prune::{prune, Removal};

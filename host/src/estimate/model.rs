@@ -201,6 +201,17 @@ impl ObservationCounts {
     /// Fits the model at `resolution` from the runs `runs` (with repetition, as a bootstrap
     /// resample lists them).
     pub fn fit(&self, runs: &[usize], resolution: Resolution) -> ObservationModel {
+        self.fit_weighted(runs.iter().map(|&r| (r, 1.0)), resolution)
+    }
+
+    /// Fits the model with run `r`'s counts weighted by `w` for each `(r, w)` (a run listed
+    /// twice counts twice): the linearised bootstrap differentiates the estimate in the runs'
+    /// weights.
+    pub fn fit_weighted(
+        &self,
+        runs: impl Iterator<Item = (usize, f64)>,
+        resolution: Resolution,
+    ) -> ObservationModel {
         let n = resolution.observations();
         let fine = FINE.observations();
         let k_count = self.memories;
@@ -208,7 +219,7 @@ impl ObservationCounts {
         let coarse = |o: usize| o;
         // counts[s][o][c][o'] at the requested resolution.
         let mut counts = vec![0.0; self.states * n * c_count * n];
-        for &run in runs {
+        for (run, weight) in runs {
             for s in 0..self.states {
                 for o in 0..fine {
                     for c in 0..c_count {
@@ -219,7 +230,7 @@ impl ObservationCounts {
                         }
                         let to = ((s * n + coarse(o)) * c_count + c) * n;
                         for (o2, &v) in row.iter().enumerate() {
-                            counts[to + coarse(o2)] += v;
+                            counts[to + coarse(o2)] += weight * v;
                         }
                     }
                 }

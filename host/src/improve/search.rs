@@ -68,6 +68,7 @@ impl Settings {
                 resamples: 200,
                 level: 0.95,
                 seed: 1,
+                ..Default::default()
             }),
         }
     }

@@ -21,14 +21,13 @@ pub struct Estimated {
     pub interval: Option<(f64, f64)>,
 }
 
-/// Every estimator on one modified machine, with bootstrap intervals (`resamples` of the
-/// behaviour runs; 0 for none).
+/// Every estimator on one modified machine, with bootstrap intervals over the behaviour runs
+/// when `interval` is given.
 pub fn estimates(
     evidence: &Evidence,
     history: &crate::analyzer::History,
     modified: &Modified,
-    resamples: usize,
-    seed: u64,
+    interval: Option<IntervalSettings>,
 ) -> Vec<Estimated> {
     let target = match Target::new(&evidence.behaviour, &modified.modification) {
         Ok(t) => t,
@@ -52,16 +51,7 @@ pub fn estimates(
         &target.machine,
         target.removed,
     );
-    let bounds = (resamples > 0)
-        .then(|| {
-            let settings = IntervalSettings {
-                resamples,
-                level: 0.95,
-                seed,
-            };
-            intervals(evidence, &target, &exact, &settings).ok()
-        })
-        .flatten();
+    let bounds = interval.and_then(|settings| intervals(evidence, &target, &exact, &settings).ok());
     Estimator::COMPARED
         .iter()
         .map(|&estimator| {

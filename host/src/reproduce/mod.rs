@@ -23,6 +23,8 @@ use std::path::PathBuf;
 use pfsm_shared::trace::MissionKind;
 use sim_hal::{Mission, RunConfig};
 
+use crate::estimate::{IntervalSettings, ModelResampling};
+
 /// What to reproduce, and at which size.
 #[derive(Clone, Debug)]
 pub struct Settings {
@@ -55,6 +57,8 @@ pub struct Settings {
     pub truth_runs: u32,
     /// Bootstrap resamples of the behaviour runs for each estimate's interval.
     pub interval_resamples: usize,
+    /// How those resamples recompute the model estimate.
+    pub model_resampling: ModelResampling,
     pub robots: usize,
     /// Control steps per run (10 per second).
     pub steps: u32,
@@ -82,6 +86,7 @@ impl Settings {
             alpha: 0.05,
             truth_runs: 100,
             interval_resamples: 200,
+            model_resampling: ModelResampling::Linear,
             robots: 20,
             steps: 1200,
             jobs: 0,
@@ -273,8 +278,12 @@ pub fn estimate_cases(
                 &evidence,
                 &history,
                 &m,
-                settings.interval_resamples,
-                seeds.interval.wrapping_add(cases.len() as u64),
+                (settings.interval_resamples > 0).then(|| IntervalSettings {
+                    resamples: settings.interval_resamples,
+                    level: 0.95,
+                    seed: seeds.interval.wrapping_add(cases.len() as u64),
+                    model: settings.model_resampling,
+                }),
             );
             cases.push(results::Case::new(m, estimates));
         }
@@ -389,6 +398,7 @@ pub fn run(
         truth_runs: settings.truth_runs,
         screening_runs: settings.screening_runs,
         alpha: settings.alpha,
+        model_bootstrap: settings.model_resampling.name(),
         subjects,
         subject_truths,
         cases,

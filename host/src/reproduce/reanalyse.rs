@@ -17,6 +17,7 @@ use super::results::{self, Report};
 use super::subjects::Subject;
 use super::{Progress, ReproduceError, Settings};
 use crate::campaign::Summary;
+use crate::estimate::ModelResampling;
 
 /// What a reanalysis needs from an earlier `results.json`.
 #[derive(Debug, Deserialize)]
@@ -62,6 +63,7 @@ struct EarlierCase {
 pub fn reanalyse(
     earlier: &Path,
     out: &Path,
+    model: ModelResampling,
     progress: &dyn Progress,
 ) -> Result<Report, ReproduceError> {
     let start = std::time::Instant::now();
@@ -92,6 +94,7 @@ pub fn reanalyse(
         Settings::full(out.to_path_buf(), old.seed)
     };
     settings.mission = old.mission;
+    settings.model_resampling = model;
     let resolution = settings.run_config().mission.score.resolution();
     let subjects: Vec<Subject> = old
         .subjects
@@ -163,6 +166,7 @@ pub fn reanalyse(
         truth_runs: old.truth_runs,
         screening_runs: old.screening_runs,
         alpha: old.alpha,
+        model_bootstrap: settings.model_resampling.name(),
         mission: old.mission,
         subjects,
         subject_truths: old.subject_truths,

@@ -268,6 +268,8 @@ pub struct Report {
     pub truth_runs: u32,
     pub screening_runs: u32,
     pub alpha: f64,
+    /// How the intervals' resamples recomputed the model estimate (`linear` or `refit`).
+    pub model_bootstrap: &'static str,
     pub subjects: Vec<Subject>,
     /// The truth of each unmodified studied machine, from fresh runs (its own behaviour runs
     /// are the racing survivors' and may be optimistic).
