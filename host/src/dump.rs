@@ -5,7 +5,9 @@
 
 use std::path::{Path, PathBuf};
 
-use pfsm_shared::trace::{encode_run, DamageReport, Decoder, Record, RunRecord};
+use pfsm_shared::trace::{
+    encode_mission, encode_run, DamageReport, Decoder, MissionRecord, Record, RunRecord,
+};
 
 /// What is wrong with the dumps named, or with putting them together.
 #[derive(Debug, thiserror::Error)]
@@ -160,8 +162,12 @@ pub fn run_facts(
 }
 
 /// The bytes of a run dump: every robot dump verbatim (nothing valid is lost, damaged bytes stay
-/// for later readers to judge) followed by the run record.
-pub fn assemble(dumps: &[(PathBuf, Vec<u8>)], record: &RunRecord) -> Result<Vec<u8>, DumpError> {
+/// for later readers to judge) followed by the run record and the mission record.
+pub fn assemble(
+    dumps: &[(PathBuf, Vec<u8>)],
+    record: &RunRecord,
+    mission: &MissionRecord,
+) -> Result<Vec<u8>, DumpError> {
     let mut out = Vec::new();
     for (_, bytes) in dumps {
         out.extend_from_slice(bytes);
@@ -172,6 +178,8 @@ pub fn assemble(dumps: &[(PathBuf, Vec<u8>)], record: &RunRecord) -> Result<Vec<
     }
     let mut frame = [0u8; 64];
     let n = encode_run(record, 0, &mut frame).map_err(|e| DumpError::Encode(e.to_string()))?;
+    out.extend_from_slice(&frame[..n]);
+    let n = encode_mission(mission, 1, &mut frame).map_err(|e| DumpError::Encode(e.to_string()))?;
     out.extend_from_slice(&frame[..n]);
     Ok(out)
 }

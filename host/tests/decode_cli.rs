@@ -89,7 +89,7 @@ fn assemble_then_decode_gives_every_record_and_the_score() {
     ]);
     assert_eq!(code, 0, "{err}");
     assert!(
-        err.contains("run 4 with 2 robots, 300 steps, score 37"),
+        err.contains("run 4 with 2 robots, 300 steps, score 37 (foraging)"),
         "{err}"
     );
 
@@ -105,6 +105,7 @@ fn assemble_then_decode_gives_every_record_and_the_score() {
     assert_eq!(kind("step"), 600);
     assert_eq!(kind("end"), 2);
     assert_eq!(kind("run"), 1);
+    assert_eq!(kind("mission"), 1);
     let run_record = records.iter().find(|r| r["kind"] == "run").unwrap();
     assert_eq!(run_record["score"], 37.0);
     assert_eq!(run_record["robots"], 2);
@@ -126,6 +127,48 @@ fn assemble_then_decode_gives_every_record_and_the_score() {
         csv.contains("\nstep,0,9,0,0,black,0,0,\n"),
         "{}",
         &csv[..400]
+    );
+}
+
+/// `--mission` records the run's mission; the estimators then refuse to mix it with another
+/// mission's runs.
+#[test]
+fn assemble_records_the_mission_and_mixed_missions_are_refused() {
+    let dir = scratch("missions");
+    let mut runs = Vec::new();
+    for (run, mission) in [(1u32, "foraging"), (2, "aggregation")] {
+        let a = write(&dir, &format!("r{run}a.bin"), &robot_dump(0, run, 200));
+        let b = write(&dir, &format!("r{run}b.bin"), &robot_dump(1, run, 200));
+        let out = dir.join(format!("run{run}.bin"));
+        let (code, _, err) = pfsm(&[
+            "run",
+            "assemble",
+            "--score",
+            "12",
+            "--mission",
+            mission,
+            "-o",
+            out.to_str().unwrap(),
+            &a,
+            &b,
+        ]);
+        assert_eq!(code, 0, "{err}");
+        assert!(err.contains(&format!("({mission})")), "{err}");
+        let (code, decoded, _) = pfsm(&["decode", out.to_str().unwrap()]);
+        assert_eq!(code, 0);
+        let record: serde_json::Value = decoded
+            .lines()
+            .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
+            .find(|r| r["kind"] == "mission")
+            .expect("a mission record");
+        assert_eq!(record["mission"], mission);
+        runs.push(out.to_str().unwrap().to_owned());
+    }
+    let (code, _, err) = pfsm(&["values", &runs[0], &runs[1]]);
+    assert_ne!(code, 0);
+    assert!(
+        err.contains("aggregation") && err.contains("foraging"),
+        "{err}"
     );
 }
 

@@ -6,6 +6,7 @@ use anyhow::{bail, Context, Result};
 use clap::{Args as ClapArgs, Subcommand};
 use pfsm_shared::trace::RunRecord;
 
+use crate::cli::mission::MissionArg;
 use crate::dump;
 
 #[derive(Debug, ClapArgs)]
@@ -24,6 +25,11 @@ pub enum RunCommand {
         /// Run id to record (default: the run id in the robots' headers, which must agree).
         #[arg(long)]
         run: Option<u32>,
+        /// The mission the run was measured on, recorded after the run record with the
+        /// mission's arena settings, so that `estimate`, `values` and `prune` read the run as
+        /// that mission's and refuse to mix it with another's.
+        #[arg(long, value_enum, default_value_t = MissionArg::Foraging)]
+        mission: MissionArg,
         /// The run dump to write.
         #[arg(long, short)]
         out: PathBuf,
@@ -38,6 +44,7 @@ pub fn run(args: Args) -> Result<i32> {
         RunCommand::Assemble {
             score,
             run,
+            mission,
             out,
             dumps,
         } => {
@@ -58,15 +65,16 @@ pub fn run(args: Args) -> Result<i32> {
                 robots: facts.robots,
                 steps: facts.steps,
             };
-            let bytes = dump::assemble(&dumps, &record)?;
+            let bytes = dump::assemble(&dumps, &record, &mission.mission().record())?;
             std::fs::write(&out, &bytes)
                 .with_context(|| format!("cannot write {}", out.display()))?;
             eprintln!(
-                "{}: run {} with {} robots, {} steps, score {score}",
+                "{}: run {} with {} robots, {} steps, score {score} ({})",
                 out.display(),
                 facts.run,
                 facts.robots,
-                facts.steps
+                facts.steps,
+                mission.kind()
             );
             Ok(0)
         }
