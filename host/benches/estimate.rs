@@ -213,7 +213,10 @@ fn per_target(name: &str, evidence: &Evidence, targets: &[Target]) {
             black_box(evaluate(evidence, t, Likelihood::Exact));
         }
     });
-    let settings = IntervalSettings::default();
+    let settings = IntervalSettings {
+        model: ModelResampling::Refit,
+        ..IntervalSettings::default()
+    };
     let estimations: Vec<_> = targets
         .iter()
         .map(|t| evaluate(evidence, t, Likelihood::Exact))

@@ -167,32 +167,32 @@ fn a_removal_is_estimated_near_its_simulated_truth_with_intervals() {
     let b = model.interval.as_ref().unwrap();
     assert!(b.percentile.lower < b.percentile.upper, "{b:?}");
 
-    // The linearised bootstrap against refitting the model on every resample (the default):
-    // the same resamples, so the bounds differ only by the curvature the expansion drops
-    // (measured here: the lower bound 21% of the width higher, the width 18% less).
-    let linear = IntervalSettings {
-        model: ModelResampling::Linear,
+    // The linearised bootstrap (the default, `b`) against refitting the model on every
+    // resample: the same resamples, so the bounds differ only by the curvature the expansion
+    // drops (measured here: the lower bound 21% of the width higher, the width 18% less).
+    let refit = IntervalSettings {
+        model: ModelResampling::Refit,
         ..settings
     };
-    let fast = intervals(&evidence, &target, &e, &linear).unwrap();
-    let fast = fast.iter().find(|i| i.method == Estimator::Model).unwrap();
-    let l = fast.interval.as_ref().unwrap();
+    let exact = intervals(&evidence, &target, &e, &refit).unwrap();
+    let exact = exact.iter().find(|i| i.method == Estimator::Model).unwrap();
+    let r = exact.interval.as_ref().unwrap();
     assert!(
-        (l.estimate - b.estimate).abs() <= 1e-6 * b.estimate.abs(),
-        "{l:?}"
+        (r.estimate - b.estimate).abs() <= 1e-6 * b.estimate.abs(),
+        "{r:?}"
     );
-    let width = b.percentile.upper - b.percentile.lower;
-    for (fast, refitted) in [
-        (l.percentile.lower, b.percentile.lower),
-        (l.percentile.upper, b.percentile.upper),
+    let width = r.percentile.upper - r.percentile.lower;
+    for (linear, refitted) in [
+        (b.percentile.lower, r.percentile.lower),
+        (b.percentile.upper, r.percentile.upper),
     ] {
         assert!(
-            (fast - refitted).abs() <= 0.3 * width,
-            "linear {l:?} against refit {b:?}"
+            (linear - refitted).abs() <= 0.3 * width,
+            "linear {b:?} against refit {r:?}"
         );
     }
-    let narrower = 1.0 - (l.percentile.upper - l.percentile.lower) / width;
-    assert!(narrower.abs() <= 0.3, "linear {l:?} against refit {b:?}");
+    let narrower = 1.0 - (b.percentile.upper - b.percentile.lower) / width;
+    assert!(narrower.abs() <= 0.3, "linear {b:?} against refit {r:?}");
 }
 
 #[test]

@@ -33,7 +33,7 @@ impl Default for IntervalSettings {
             resamples: 1000,
             level: 0.95,
             seed: 1,
-            model: ModelResampling::Refit,
+            model: ModelResampling::Linear,
         }
     }
 }
@@ -45,10 +45,11 @@ pub enum ModelResampling {
     /// one fit per resample (about a second for 1,000 resamples of ten runs).
     Refit,
     /// The estimate's expansion in the runs' weights, from one refit per run (the
-    /// infinitesimal jackknife): resamples cost a sum, but the fit's curvature is dropped, and
-    /// it is not small: on the canonical machine's removal of phototaxis (ten runs) the
-    /// linear percentile interval is 18% narrower than the refitted one, its lower bound 21%
-    /// of the width higher. Fast screening, not the reported intervals.
+    /// infinitesimal jackknife): resamples cost a sum, the fit's curvature is dropped. On the
+    /// 107 removals and 19 variations of the seed-1 reproduction the model's intervals held
+    /// the truth in 51 and 7 cases (refitting: 54 and 7) with median widths 1.5% narrower; on
+    /// the canonical machine's removal of phototaxis (ten runs), a skewed case, the interval
+    /// is 18% narrower than the refitted one.
     Linear,
 }
 
