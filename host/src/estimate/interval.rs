@@ -3,9 +3,10 @@
 //! The robots of one run share an arena and each other, so they are not independent samples:
 //! whole runs are resampled with replacement and every estimator is recomputed on each
 //! resample — the naive score, the paper's per-state values, the whole-episode and per-step
-//! estimators from per-run sums of their weighted terms, the model refitted on the resample's
-//! runs. The doubly robust estimators keep the model's values fitted on all runs as their
-//! control variates: their interval reflects the resampling of the weighted terms, not of Q̂.
+//! estimators from per-run sums of their weighted terms, the model estimate from its expansion
+//! in the runs' weights or refitted on the resample's runs ([`ModelResampling`]). The doubly
+//! robust estimators keep the model's values fitted on all runs as their control variates:
+//! their interval reflects the resampling of the weighted terms, not of Q̂.
 //! Percentile and BCa intervals (Efron 1987), 95% by default, seeded.
 
 use super::beyond::resampled;
