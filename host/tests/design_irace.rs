@@ -221,6 +221,68 @@ fn initial_machines_are_raced_first() {
     assert_eq!(result.candidates[0].parent, None);
 }
 
+/// Scores like [`Synthetic`], plus 5 for `best` on its first run on an instance and 15 on the
+/// next ones: of two copies of `best` raced side by side, both far ahead of every other machine,
+/// the younger (run second) wins every instance.
+struct SecondCopyWins {
+    best: Machine,
+    runs: Mutex<std::collections::HashMap<u64, u32>>,
+}
+
+impl Evaluator for SecondCopyWins {
+    type Error = Infallible;
+
+    fn evaluate(&self, m: &Machine, instance: u64, evaluation: u64) -> Result<f64, Infallible> {
+        let bonus = if *m == self.best {
+            let mut runs = self.runs.lock().unwrap();
+            let seen = runs.entry(instance).or_insert(0);
+            *seen += 1;
+            if *seen > 1 {
+                15.0
+            } else {
+                5.0
+            }
+        } else {
+            0.0
+        };
+        Ok(Synthetic::new().evaluate(m, instance, evaluation)? + bonus)
+    }
+}
+
+#[test]
+fn of_identical_survivors_the_oldest_is_the_elite() {
+    // irace's extractElites drops duplicates after ordering by id: the older copy stays, at its
+    // own rank, though the younger ranked first.
+    let good: Machine = "--nstates 3 --s0 2 --n0 1 --n0x0 0 --c0x0 5 --p0x0 0.5 \
+                         --s1 2 --n1 1 --n1x0 1 --c1x0 5 --p1x0 0.5 \
+                         --s2 2 --n2 1 --n2x0 0 --c2x0 5 --p2x0 0.5"
+        .parse()
+        .unwrap();
+    let mut settings = DesignSettings::new(2_000, 5);
+    settings.initial = vec![good.clone(), good.clone()];
+    let evaluator = SecondCopyWins {
+        best: good,
+        runs: Mutex::default(),
+    };
+    let result = design(&space(), &evaluator, &settings, |_| {}).unwrap();
+    let first = &result.iterations[0];
+    let first_race = |c: usize| -> Vec<f64> {
+        result
+            .runs_of(c)
+            .filter(|r| r.iteration == 1)
+            .map(|r| r.score)
+            .collect()
+    };
+    let (copy_0, copy_1) = (first_race(0), first_race(1));
+    assert_eq!(copy_0.len(), copy_1.len());
+    assert!(
+        copy_0.iter().zip(&copy_1).all(|(a, b)| b > a),
+        "the younger copy wins every instance: {copy_1:?} against {copy_0:?}"
+    );
+    assert!(first.elites.contains(&0), "{:?}", first.elites);
+    assert!(!first.elites.contains(&1), "{:?}", first.elites);
+}
+
 #[test]
 fn a_finite_instance_list_is_respected() {
     let mut settings = DesignSettings::new(2_000, 5);

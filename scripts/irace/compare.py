@@ -11,7 +11,8 @@ rank them); then, over the candidates sampled from a model (iteration 2 on) and 
 first iteration, the share of machines by number of states, of states by behaviour, of
 transitions by condition, and the mean number of transitions per state. With --children, the
 same distributions over two files of machines (one per line: children of one parent sampled by
-scripts/irace/children.R and by the design bench's --children).
+scripts/irace/children.R and by the design bench's --children), then the mean and sd of every
+numeric parameter (destinations by machine size) in both, with the z of their difference.
 """
 import csv
 import json
@@ -71,6 +72,55 @@ def shares(machines):
         (sum(transitions) / len(transitions) if transitions else float("nan")), len(machines)
 
 
+def numeric(machines):
+    """Values of every numeric parameter, by irace parameter (a destination also by machine size,
+    as its domain depends on it): NumStates, NumConnections, RWM, ATT, REP, N, P (β), B (ξ),
+    W (η), BI and WI (inverted ξ and η)."""
+    out = {}
+    def add(name, value):
+        out.setdefault(name, []).append(float(value))
+    for m in machines:
+        n = int(m["nstates"])
+        add("NumStates", n)
+        for s in range(n):
+            b = m[f"s{s}"]
+            for level, switch in (("0", "rwm"), ("4", "att"), ("5", "rep")):
+                if b == level:
+                    add(f"{switch.upper()}{s}", m[f"{switch}{s}"])
+            if n < 2:
+                continue
+            add(f"NumConnections{s}", m[f"n{s}"])
+            for j in range(int(m[f"n{s}"])):
+                t, c = f"{s}x{j}", m[f"c{s}x{j}"]
+                add(f"N{t} ({n} states)", m[f"n{t}"])
+                if c in ("0", "1", "2", "5"):
+                    add(f"P{t}", m[f"p{t}"])
+                else:
+                    kind = "" if c == "3" else "I"
+                    add(f"B{kind}{t}", m[f"p{t}"])
+                    add(f"W{kind}{t}", m[f"w{t}"])
+    return out
+
+
+def print_numeric(a, b, names=("irace", "pfsm"), least=30):
+    """Mean and sd of each numeric parameter both sampled at least `least` times, with the z of the
+    difference of means; |z| > 3 is flagged (among ~200 parameters, about one by chance)."""
+    na, nb = numeric(a), numeric(b)
+    print(f"  {'parameter':22} {names[0]:>6} {'mean':>8} {'sd':>7} {names[1]:>6} {'mean':>8} {'sd':>7} {'z':>6}")
+    flagged = 0
+    for key in sorted(k for k in na if k in nb and min(len(na[k]), len(nb[k])) >= least):
+        x, y = na[key], nb[key]
+        mx, my = sum(x) / len(x), sum(y) / len(y)
+        sx = (sum((v - mx) ** 2 for v in x) / len(x)) ** 0.5
+        sy = (sum((v - my) ** 2 for v in y) / len(y)) ** 0.5
+        se = (sx * sx / len(x) + sy * sy / len(y)) ** 0.5
+        z = (mx - my) / se if se > 0 else 0.0
+        flag = " <" if abs(z) > 3 else ""
+        flagged += bool(flag)
+        print(f"  {key:22} {len(x):>6} {mx:>8.3f} {sx:>7.3f} {len(y):>6} {my:>8.3f} {sy:>7.3f} {z:>6.2f}{flag}")
+    print(f"  {flagged} parameters with |z| > 3")
+
+
 def print_shares(sa, sb, names=("irace", "pfsm")):
     for title, idx, keys in (("states", 0, range(1, 7)), ("behaviour", 1, BEHAVIOURS),
                              ("condition", 2, CONDITIONS)):
@@ -86,6 +136,7 @@ def main():
         sa, sb = shares(a), shares(b)
         print(f"children: irace {sa[4]}, pfsm {sb[4]}")
         print_shares(sa, sb)
+        print_numeric(a, b)
         return
     if len(sys.argv) != 3:
         sys.exit(__doc__)

@@ -13,8 +13,8 @@
 //! - the design stops when N_j ≤ N_min, when N_j ≤ N_elite (no room for new candidates), or when
 //!   the new candidates cannot all reach the first test: (N_j − N_elite)·μ + N_elite·min(T_new, μ)
 //!   > B_j;
-//! - N_elite = min(survivors, N_min) best survivors of each race (a survivor identical to a
-//!   better one is skipped, as irace's `extractElites` does); a new candidate's parent is
+//! - N_elite = min(survivors, N_min) best survivors of each race (of identical survivors only
+//!   the oldest is kept, at its own rank, as irace's `extractElites` does); a new candidate's parent is
 //!   drawn with probability (N_elite − rank + 1) / (N_elite (N_elite + 1) / 2).
 //!
 //! Instances are run seeds: a seed stream drawn once from the design seed (instance k always has
@@ -592,20 +592,26 @@ impl<E: Evaluator> Designer<'_, E> {
         Ok(scores)
     }
 
-    /// irace's `extractElites`: the best survivors, duplicates of a better one left out.
+    /// irace's `extractElites`: the best survivors, each machine once. Of identical survivors
+    /// irace keeps the oldest (lowest id: `duplicated` after ordering by `.ID.`), at its own rank,
+    /// whether or not a younger copy ranked better.
     fn extract_elites(&mut self, racing: &[usize], ranking: &[usize]) {
         self.elites.clear();
+        let candidates = &self.state.candidates;
+        let oldest_copy = |c: usize| {
+            ranking
+                .iter()
+                .map(|&w| racing[w])
+                .filter(|&o| candidates[o].configuration == candidates[c].configuration)
+                .min()
+                .unwrap_or(c)
+        };
         for &w in ranking {
             if self.elites.len() == self.limits.min_survival {
                 break;
             }
             let c = racing[w];
-            let configuration = &self.state.candidates[c].configuration;
-            if self
-                .elites
-                .iter()
-                .all(|&e| self.state.candidates[e].configuration != *configuration)
-            {
+            if oldest_copy(c) == c {
                 self.elites.push(c);
             }
         }
