@@ -220,3 +220,50 @@ fn a_single_run_has_estimates_but_no_interval() {
     let err = intervals(&evidence, &target, &e, &IntervalSettings::default()).unwrap_err();
     assert!(err.to_string().contains("at least 2 groups"), "{err}");
 }
+
+/// A behaviour machine with a state its robots never reached (the condition into it, more than
+/// ten neighbours with steepness 20, never fires among six robots): the model still follows the
+/// behaviour for its reference, so the removal of that state gets a model estimate, and a
+/// target that keeps the state is refused by name.
+#[test]
+fn a_state_the_robots_never_reached_leaves_the_other_targets_a_model_estimate() {
+    let text = "--nstates 3 --s0 0 --rwm0 5 --n0 2 --n0x0 0 --c0x0 0 --p0x0 0.54 \
+                --n0x1 1 --c0x1 3 --p0x1 10 --w0x1 20 \
+                --s1 2 --n1 1 --n1x0 0 --c1x0 2 --p1x0 0.12 --s2 1 --n2 1 --n2x0 0 --c2x0 5 --p2x0 0.5";
+    let machine = parse(text).unwrap();
+    let mut mission = Mission::foraging();
+    mission.robots = 6;
+    mission.steps = 600;
+    let d = data(&machine, &RunConfig::new(mission), 4, 11);
+    let evidence = Evidence::new(&d);
+    assert_eq!(evidence.observations.executed[2], 0, "state 2 was reached");
+    let without = Target::new(
+        &machine,
+        &Modification::RemoveState {
+            state: 2,
+            settings: vec![],
+        },
+    )
+    .unwrap();
+    let e = evaluate(&evidence, &without, Likelihood::Exact);
+    let model = e.get(Estimator::Model).score.as_ref().copied();
+    let naive = evidence.mean_score;
+    let v = model.unwrap_or_else(|why| panic!("no model estimate: {why}"));
+    // Removing a state no robot entered leaves the swarm as it was.
+    assert!(
+        (v - naive).abs() <= 0.1 * naive.max(1.0),
+        "{v} vs naive {naive}"
+    );
+
+    let without_phototaxis = Target::new(
+        &machine,
+        &Modification::RemoveState {
+            state: 1,
+            settings: vec![],
+        },
+    )
+    .unwrap();
+    let e = evaluate(&evidence, &without_phototaxis, Likelihood::Exact);
+    let why = e.get(Estimator::Model).score.clone().unwrap_err();
+    assert!(why.to_string().contains("never"), "{why}");
+}

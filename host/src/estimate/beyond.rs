@@ -130,7 +130,7 @@ pub(crate) fn behaviour_terms(
             let all: Vec<usize> = (0..evidence.decisions.runs).collect();
             let model = evidence.observations.fit(&all, resolution);
             let identity = Target::identity(&evidence.behaviour);
-            let plan = Plan::new(&identity, &model, &evidence.observations.executed).ok()?;
+            let plan = Plan::for_behaviour(&identity, &model);
             let values = model.values(&plan, evidence.decisions.horizon, true);
             let episodes = episodes_per_run(evidence);
             let n: f64 = episodes.iter().sum();

@@ -420,6 +420,28 @@ impl Plan {
         model: &ObservationModel,
         executed: &[u64],
     ) -> Result<Plan, ModelError> {
+        for j in reachable(&target.machine) {
+            let s = target.behaviour_state_of(j as u8).unwrap_or(0);
+            if executed.get(s as usize).copied().unwrap_or(0) == 0 {
+                return Err(ModelError::NeverExecuted {
+                    state: j as u8,
+                    behaviour_state: s,
+                });
+            }
+        }
+        Ok(Plan::build(target, model))
+    }
+
+    /// The behaviour machine's own plan. A state of it that the machine can reach but the robots
+    /// never did (a transition too rare to fire in the data) follows the chain pooled over the
+    /// executed states, the fit's prior for a state without data: its share of the expected
+    /// reward is that of a state the data say is rarely reached, and refusing the behaviour
+    /// would leave every target of these data without a model estimate.
+    pub fn for_behaviour(behaviour: &Target, model: &ObservationModel) -> Plan {
+        Plan::build(behaviour, model)
+    }
+
+    fn build(target: &Target, model: &ObservationModel) -> Plan {
         let machine = &target.machine;
         let res = model.resolution;
         let n = res.observations();
@@ -429,13 +451,6 @@ impl Plan {
         let mut reach = vec![false; machine.len()];
         for j in reachable(machine) {
             reach[j] = true;
-            let s = behaviour[j];
-            if executed.get(s).copied().unwrap_or(0) == 0 {
-                return Err(ModelError::NeverExecuted {
-                    state: j as u8,
-                    behaviour_state: s as u8,
-                });
-            }
         }
         let mut actions = Vec::with_capacity(machine.len() * n);
         for (j, state) in machine.states().iter().enumerate() {
@@ -451,7 +466,7 @@ impl Plan {
                 actions.push((d.stay, takes));
             }
         }
-        Ok(Plan {
+        Plan {
             states: machine.len(),
             observations: n,
             contexts: model.contexts,
@@ -460,7 +475,7 @@ impl Plan {
             actions,
             reachable: reach,
             initial: 0,
-        })
+        }
     }
 
     /// Number of model states x = (target state, entering, observation class, context).
