@@ -48,6 +48,9 @@ struct Options {
     seeds: Vec<u64>,
     budgets: Vec<u64>,
     runs: u32,
+    top_runs: Option<u32>,
+    beyond_promising: bool,
+    reference_runs: u32,
     k: usize,
     fresh: usize,
     resamples: usize,
@@ -59,8 +62,8 @@ struct Options {
 fn usage(message: &str) -> ! {
     eprintln!(
         "error: {message}\nusage: improve [--sets exp1,design] [--machines 0-9] \
-         [--screens ope,random] [--seeds 1-3] [--budgets 100,200,400] [--runs 10] [--k 20] \
-         [--fresh 30] [--resamples 0] [--jobs N] [--out FILE.jsonl] [--summarise FILE...]"
+         [--screens ope,random] [--seeds 1-3] [--budgets 100,200,400] [--runs 10] [--top-runs R] \
+         [--promising-only] [--reference-runs R] [--k 20] [--fresh 30] [--resamples 0] [--jobs N] [--out FILE.jsonl] [--summarise FILE...]"
     );
     std::process::exit(2)
 }
@@ -91,6 +94,9 @@ fn options() -> Options {
         seeds: vec![1, 2, 3],
         budgets: vec![100, 200, 400],
         runs: 10,
+        top_runs: None,
+        beyond_promising: true,
+        reference_runs: 0,
         k: 20,
         fresh: 30,
         resamples: 0,
@@ -125,6 +131,10 @@ fn options() -> Options {
             "--seeds" => o.seeds = numbers(&value()),
             "--budgets" => o.budgets = numbers(&value()),
             "--runs" => o.runs = count(value()) as u32,
+            "--top-runs" => o.top_runs = Some(count(value()) as u32),
+            "--beyond-promising" => o.beyond_promising = true,
+            "--promising-only" => o.beyond_promising = false,
+            "--reference-runs" => o.reference_runs = count(value()) as u32,
             "--k" => o.k = count(value()),
             "--fresh" => o.fresh = count(value()),
             "--resamples" => o.resamples = count(value()),
@@ -198,6 +208,15 @@ struct Case {
     seed: u64,
     budget: u64,
     runs: u32,
+    /// Runs of each screening's first candidate (absent in lines of older benches: `runs`).
+    #[serde(default)]
+    top_runs: Option<u32>,
+    /// Ope went on down the ranking past the promising neighbours (absent: it did not).
+    #[serde(default)]
+    beyond_promising: bool,
+    /// Runs added to each accepted machine's (absent: none).
+    #[serde(default)]
+    reference_runs: u32,
     k: usize,
     fresh: usize,
     simulations: u64,
@@ -255,6 +274,9 @@ fn case(
     let mut s = Settings::new(budget, seed, config());
     s.screen = screen;
     s.runs = o.runs;
+    s.top_runs = o.top_runs;
+    s.beyond_promising = o.beyond_promising;
+    s.reference_runs = o.reference_runs;
     s.k = o.k;
     s.jobs = o.jobs;
     s.interval = (o.resamples > 0).then_some(IntervalSettings {
@@ -297,6 +319,9 @@ fn case(
         seed,
         budget,
         runs: o.runs,
+        top_runs: o.top_runs,
+        beyond_promising: o.beyond_promising,
+        reference_runs: o.reference_runs,
         k: o.k,
         fresh: o.fresh,
         simulations: outcome.simulations,
@@ -336,8 +361,20 @@ fn gain_at(c: &Case, s: u64) -> f64 {
     c.path[last].fresh_mean - c.path[0].fresh_mean
 }
 
-fn summarise(files: &[PathBuf]) {
-    let cases = read(files);
+/// Summarises the cases of `files` within `o`'s sets, machines and seeds; a later file's case
+/// replaces an earlier one's for the same start, seed and screen (so a variant's ope lines can
+/// be compared with an earlier file's random lines).
+fn summarise(o: &Options, files: &[PathBuf]) {
+    let cases: Vec<Case> = read(files)
+        .into_iter()
+        .filter(|c| {
+            o.sets.contains(&c.set)
+                && o.seeds.contains(&c.seed)
+                && o.machines
+                    .as_ref()
+                    .is_none_or(|m| m.contains(&(c.index as u64)))
+        })
+        .collect();
     // Only starts (set, index, seed) present under both screens are compared.
     let mut by: BTreeMap<(String, usize, u64), BTreeMap<String, Case>> = BTreeMap::new();
     for c in cases {
@@ -412,6 +449,13 @@ fn summarise(files: &[PathBuf]) {
         None => println!("\nrandom@{top} mean gain {target:.3}: ope does not reach it within {top} simulations"),
     }
     for screen in ["ope", "random"] {
+        let mut stops: BTreeMap<&str, usize> = BTreeMap::new();
+        for p in &pairs {
+            *stops.entry(p[screen].stop.as_str()).or_default() += 1;
+        }
+        println!("{screen}: stops {stops:?}");
+    }
+    for screen in ["ope", "random"] {
         // Every accepted change: (machine before, machine after).
         let changes: Vec<(&PathStep, &PathStep)> = pairs
             .iter()
@@ -462,7 +506,7 @@ fn se(x: &[f64]) -> f64 {
 fn main() {
     let o = options();
     if !o.summarise.is_empty() {
-        summarise(&o.summarise);
+        summarise(&o, &o.summarise);
         return;
     }
     let done: Vec<_> = read(std::slice::from_ref(&o.out)).iter().map(key).collect();
@@ -520,5 +564,5 @@ fn main() {
             }
         }
     }
-    summarise(std::slice::from_ref(&o.out));
+    summarise(&o, std::slice::from_ref(&o.out));
 }

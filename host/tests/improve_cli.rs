@@ -1,5 +1,6 @@
 //! `pfsm improve` end to end on small swarms: an improving change found and accepted, the same
-//! result for any number of jobs, and bad input refused before anything is simulated.
+//! result for any number of jobs (with the screening's options too), and bad input refused
+//! before anything is simulated.
 
 #[path = "cli_common/mod.rs"]
 mod cli_common;
@@ -119,6 +120,70 @@ fn same_seed_same_result_for_any_number_of_jobs() {
 }
 
 #[test]
+fn past_the_promising_neighbours_more_runs_for_the_first_candidate_and_the_accepted() {
+    let start = parse(HARMFUL).unwrap();
+    let run = |jobs: usize, budget: u64| {
+        let mut s = small(budget, 5, 4, 200);
+        s.k = 6;
+        s.top_runs = Some(9);
+        s.beyond_promising = true;
+        s.reference_runs = 4;
+        s.jobs = jobs;
+        improve(&start, None, &s, None, &|_| {}).unwrap()
+    };
+    let (a, b) = (run(1, 60), run(2, 60));
+    assert_eq!(a.history, b.history);
+    assert_eq!(a.neighbours, b.neighbours);
+    assert_eq!(a.simulated, b.simulated);
+    assert!(a.simulations <= 60);
+    assert!(a.history.len() >= 2, "nothing accepted: {:?}", a.history);
+    // Each screening's first candidate has 9 runs, the others 6, and an accepted one 4 more
+    // (unless the budget ran out first).
+    for n in a.neighbours.iter().filter(|n| n.simulated.is_some()) {
+        let runs = a.simulated[n.simulated.unwrap()].runs.len();
+        let own = if n.rank == Some(0) { 9 } else { 6 };
+        assert!(
+            runs == own || (n.accepted && runs == own + 4),
+            "{}: {runs} runs",
+            n.change
+        );
+    }
+    for h in &a.history[1..] {
+        let m = a.simulated.iter().find(|m| m.machine == h.machine).unwrap();
+        assert_eq!(h.runs, m.runs.len());
+    }
+    // Beyond the promising ones: every neighbour with an estimate is ranked (up to k), the
+    // promising ones (positive gain) first.
+    let first: Vec<_> = a.neighbours.iter().filter(|n| n.iteration == 0).collect();
+    let ranked = first.iter().filter(|n| n.rank.is_some()).count();
+    assert_eq!(ranked, first.len().min(6));
+    let mut by_rank: Vec<_> = first.iter().filter(|n| n.rank.is_some()).collect();
+    by_rank.sort_by_key(|n| n.rank);
+    for w in by_rank.windows(2) {
+        let g = |n: &&&pfsm_host::improve::NeighbourRecord| n.gain.unwrap_or(f64::NEG_INFINITY);
+        assert!(g(&w[0]) >= g(&w[1]), "ranking out of order");
+    }
+    // Promising neighbours only: every candidate has a positive estimated gain.
+    let mut s = small(60, 5, 4, 200);
+    s.beyond_promising = false;
+    let only = improve(&start, None, &s, None, &|_| {}).unwrap();
+    for n in only.neighbours.iter().filter(|n| n.rank.is_some()) {
+        assert!(
+            n.gain.is_some_and(|g| g > 0.0),
+            "{}: {:?}",
+            n.change,
+            n.gain
+        );
+    }
+    // The loop with a smaller budget is still the start of the same loop.
+    let shorter = run(2, 30);
+    assert_eq!(
+        shorter.simulated[..],
+        a.simulated[..shorter.simulated.len()]
+    );
+}
+
+#[test]
 fn cli_writes_its_files_and_json() {
     let dir = scratch("files");
     let out = dir.join("out");
@@ -200,6 +265,27 @@ fn bad_input_is_refused_before_any_simulation() {
     let (code, _, stderr) = pfsm(&["improve", "--fsm", CANONICAL, "--budget", "19", "--out", o]);
     assert_eq!(code, 2);
     assert!(stderr.contains("budget 19 is too small"), "{stderr}");
+    assert!(!out.exists());
+    // The first candidate's runs fewer than the others'; and a budget without room for them.
+    let (code, _, stderr) = pfsm(&["improve", "--fsm", CANONICAL, "--top-runs", "3", "--out", o]);
+    assert_eq!(code, 2);
+    assert!(
+        stderr.contains("--top-runs 3: fewer than --runs 10"),
+        "{stderr}"
+    );
+    let (code, _, stderr) = pfsm(&[
+        "improve",
+        "--fsm",
+        CANONICAL,
+        "--top-runs",
+        "20",
+        "--budget",
+        "29",
+        "--out",
+        o,
+    ]);
+    assert_eq!(code, 2);
+    assert!(stderr.contains("need 30 simulated runs"), "{stderr}");
     assert!(!out.exists());
     // Dumps of another machine than --fsm.
     let dumps = dir.join("dumps");

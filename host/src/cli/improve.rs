@@ -38,9 +38,21 @@ pub struct ImproveArgs {
     /// Runs per simulated machine.
     #[arg(long, default_value_t = 10)]
     pub runs: u32,
+    /// Runs of each screening's first candidate, for a stronger acceptance test where an
+    /// improvement is likeliest (default: --runs).
+    #[arg(long)]
+    pub top_runs: Option<u32>,
     /// Most neighbours simulated per current machine.
     #[arg(long, default_value_t = 20)]
     pub k: usize,
+    /// Under --screen ope, stop once the neighbours estimated better than the current machine
+    /// are exhausted, instead of going on down the ranking (up to --k).
+    #[arg(long)]
+    pub promising_only: bool,
+    /// Runs added to an accepted machine's own as soon as it is accepted, against its winning
+    /// runs' luck (0: none).
+    #[arg(long, default_value_t = 0)]
+    pub reference_runs: u32,
     /// Level of the one-sided Mann–Whitney test a neighbour must pass to be accepted.
     #[arg(long, default_value_t = improve::acceptance::ALPHA)]
     pub alpha: f64,
@@ -111,7 +123,10 @@ pub fn run(args: ImproveArgs) -> Result<i32> {
         ScreenArg::Random => Screen::Random,
     };
     settings.runs = args.runs;
+    settings.top_runs = args.top_runs;
     settings.k = args.k;
+    settings.beyond_promising = !args.promising_only;
+    settings.reference_runs = args.reference_runs;
     settings.alpha = args.alpha;
     settings.jobs = args.jobs;
     settings.interval = (args.resamples > 0).then_some(IntervalSettings {

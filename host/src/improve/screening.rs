@@ -4,8 +4,10 @@
 //! best estimator ([`Estimator::BEST`], the model) and ranks them by the estimated gain over the
 //! current machine's own estimate by the same estimator (its bias cancels in the difference).
 //! A neighbour is promising when its estimated gain is positive; the loop simulates the promising
-//! ones best first, at most k per current machine. `Random` shuffles the whole neighbourhood
-//! (seeded) and estimates nothing.
+//! ones best first, at most k per current machine, and with `beyond_promising` goes on down the
+//! ranking (then the neighbours without an estimate) once they are exhausted, so that a budget
+//! the estimate would leave unused is spent on the next best guesses. `Random` shuffles the
+//! whole neighbourhood (seeded) and estimates nothing.
 //!
 //! Intervals cost far more than point estimates (a bootstrap over runs), and no decision depends
 //! on them: they are computed only for the neighbours that are simulated ([`interval`]).
@@ -65,13 +67,15 @@ pub struct Screening {
 /// The estimator used by `Ope` screening.
 pub const METHOD: Estimator = Estimator::BEST;
 
-/// Screens `neighbours` of the machine behind `evidence`: at most `k` candidates. Runs on the
-/// current rayon pool; the result does not depend on its size.
+/// Screens `neighbours` of the machine behind `evidence`: at most `k` candidates; under `Ope`
+/// only the promising ones unless `beyond_promising`. Runs on the current rayon pool; the result
+/// does not depend on its size.
 pub fn screen(
     evidence: &Evidence,
     neighbours: &[Neighbour],
     screen: Screen,
     k: usize,
+    beyond_promising: bool,
     seed: u64,
 ) -> Screening {
     match screen {
@@ -123,9 +127,10 @@ pub fn screen(
                 })
                 .collect();
             let mut order: Vec<usize> = (0..neighbours.len())
-                .filter(|&i| screened[i].gain.is_some_and(|g| g > 0.0))
+                .filter(|&i| beyond_promising || screened[i].gain.is_some_and(|g| g > 0.0))
                 .collect();
-            // Best gain first; equal gains in neighbourhood order (the sort is stable).
+            // Best gain first, those without an estimate last; equal gains in neighbourhood order
+            // (the sort is stable).
             order.sort_by(|&a, &b| {
                 let g = |i: usize| screened[i].gain.unwrap_or(f64::NEG_INFINITY);
                 g(b).total_cmp(&g(a))

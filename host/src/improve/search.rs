@@ -8,9 +8,9 @@
 //! run with any larger budget (the comparison bench uses this).
 //!
 //! The loop ends when the budget cannot pay for another neighbour, or when the current machine
-//! has no candidate left: under `ope`, none of its neighbours is estimated better than itself,
-//! or its k best were simulated and none was accepted; under `random`, k random neighbours
-//! failed. A machine already simulated (or already current) is never simulated again.
+//! has no candidate left: under `ope`, its k best-ranked neighbours (or, with
+//! `beyond_promising` off, its promising ones) were simulated and none was accepted; under
+//! `random`, k random neighbours failed. A machine already simulated (or already current) is never simulated again.
 //!
 //! Seeds: the loop's j-th simulated run (j = 0, 1, … over the whole loop) has run number j and
 //! seed [`run_seed`]`(seed, j)`, so every run meets a different arena draw; the neighbourhood of
@@ -40,9 +40,19 @@ pub struct Settings {
     pub seed: u64,
     /// Runs per simulated machine.
     pub runs: u32,
+    /// Runs of each screening's first candidate (its best guess under `ope`; `None`: `runs`):
+    /// more runs give its acceptance test more power where an improvement is likeliest.
+    pub top_runs: Option<u32>,
     /// Most neighbours simulated per current machine.
     pub k: usize,
     pub screen: Screen,
+    /// Under `ope`, go on down the estimate ranking once the promising neighbours are
+    /// exhausted (up to k), instead of stopping.
+    pub beyond_promising: bool,
+    /// Runs added to an accepted machine's own as soon as it is accepted: its winning runs
+    /// are by selection its luckier ones, and every later test is against them; more (and
+    /// unselected) runs make those tests fairer and stronger, and the estimates' data larger.
+    pub reference_runs: u32,
     /// Level of the acceptance test.
     pub alpha: f64,
     pub config: RunConfig,
@@ -53,14 +63,18 @@ pub struct Settings {
 }
 
 impl Settings {
-    /// Defaults: 10 runs per machine, k = 20, `ope`, α = 0.05, intervals of 200 resamples.
+    /// Defaults: 10 runs per machine (the first candidate too), k = 20, `ope` (beyond the
+    /// promising neighbours), α = 0.05, intervals of 200 resamples.
     pub fn new(budget: u64, seed: u64, config: RunConfig) -> Settings {
         Settings {
             budget,
             seed,
             runs: 10,
+            top_runs: None,
             k: 20,
             screen: Screen::Ope,
+            beyond_promising: true,
+            reference_runs: 0,
             alpha: ALPHA,
             config,
             jobs: 0,
@@ -70,6 +84,13 @@ impl Settings {
                 seed: 1,
             }),
         }
+    }
+}
+
+impl Settings {
+    /// Runs of each screening's first candidate.
+    pub fn top_runs(&self) -> u32 {
+        self.top_runs.unwrap_or(self.runs)
     }
 }
 
@@ -213,6 +234,13 @@ pub fn check(
             settings.runs
         )));
     }
+    if settings.top_runs() < settings.runs {
+        return Err(ImproveError::Settings(format!(
+            "--top-runs {}: fewer than --runs {}",
+            settings.top_runs(),
+            settings.runs
+        )));
+    }
     if settings.k == 0 {
         return Err(ImproveError::Settings(
             "--k 0: at least one neighbour must be simulated per machine".into(),
@@ -240,12 +268,14 @@ pub fn check(
         }
     }
     let runs = u64::from(settings.runs);
-    let needed = if data.is_some() { runs } else { 2 * runs };
+    // The first neighbour simulated is a screening's first candidate.
+    let top = u64::from(settings.top_runs());
+    let needed = if data.is_some() { top } else { runs + top };
     if settings.budget < needed {
         let what = if data.is_some() {
-            format!("one neighbour's {runs} runs")
+            format!("one neighbour's {top} runs")
         } else {
-            format!("the start machine's {runs} runs and one neighbour's {runs}")
+            format!("the start machine's {runs} runs and one neighbour's {top}")
         };
         return Err(ImproveError::BudgetTooSmall {
             budget: settings.budget,
@@ -282,6 +312,8 @@ struct Loop<'a> {
     neighbours: Vec<NeighbourRecord>,
     /// Every machine simulated or current so far, as strings.
     seen: Vec<String>,
+    /// The dumps of the machine simulated last, for [`Loop::simulate_more`].
+    dumps: Vec<(PathBuf, Vec<u8>)>,
 }
 
 impl<'a> Loop<'a> {
@@ -293,6 +325,7 @@ impl<'a> Loop<'a> {
             simulated: Vec::new(),
             neighbours: Vec::new(),
             seen: Vec::new(),
+            dumps: Vec::new(),
         }
     }
 
@@ -303,14 +336,13 @@ impl<'a> Loop<'a> {
         progress: &(dyn Fn(Progress) + Sync),
     ) -> Result<Outcome, ImproveError> {
         let s = self.settings;
-        let runs = u64::from(s.runs);
         let (mut data, mut scores) = match data {
             Some(d) => {
                 let scores: Vec<f64> = d.runs.iter().map(|r| r.score).collect();
                 (d, scores)
             }
             None => {
-                let (d, i) = self.simulate(start)?;
+                let (d, i) = self.simulate(start, s.runs)?;
                 progress(Progress::Simulated {
                     simulations: self.simulations,
                     budget: s.budget,
@@ -331,7 +363,7 @@ impl<'a> Loop<'a> {
         let mut current = start.clone();
         let stop = 'outer: loop {
             let iteration = history.len() - 1;
-            if self.simulations + runs > s.budget {
+            if self.simulations + u64::from(s.top_runs()) > s.budget {
                 break Stop::Budget;
             }
             let evidence = Evidence::new(&data);
@@ -342,6 +374,7 @@ impl<'a> Loop<'a> {
                 &neighbours,
                 s.screen,
                 s.k,
+                s.beyond_promising,
                 splitmix64(s.seed.wrapping_add(iteration as u64) ^ 0x5eed),
             );
             progress(Progress::Screened {
@@ -366,8 +399,9 @@ impl<'a> Loop<'a> {
                     accepted: false,
                 });
             }
-            for &i in &screening.order {
-                if self.simulations + runs > s.budget {
+            for (rank, &i) in screening.order.iter().enumerate() {
+                let runs = if rank == 0 { s.top_runs() } else { s.runs };
+                if self.simulations + u64::from(runs) > s.budget {
                     break 'outer Stop::Budget;
                 }
                 let n = &neighbours[i];
@@ -375,7 +409,7 @@ impl<'a> Loop<'a> {
                     .interval
                     .as_ref()
                     .and_then(|set| interval(&evidence, n, &screening.screened[i], set));
-                let (d, index) = self.simulate(&n.machine)?;
+                let (d, index) = self.simulate(&n.machine, runs)?;
                 progress(Progress::Simulated {
                     simulations: self.simulations,
                     budget: s.budget,
@@ -406,6 +440,20 @@ impl<'a> Loop<'a> {
                     current = n.machine.clone();
                     data = d;
                     scores = candidate;
+                    if s.reference_runs > 0 {
+                        if self.simulations + u64::from(s.reference_runs) > s.budget {
+                            break 'outer Stop::Budget;
+                        }
+                        data = self.simulate_more(s.reference_runs)?;
+                        progress(Progress::Simulated {
+                            simulations: self.simulations,
+                            budget: s.budget,
+                        });
+                        scores = self.simulated[index].scores();
+                        let step = history.last_mut().expect("just pushed");
+                        step.mean = mean(&scores);
+                        step.runs = scores.len();
+                    }
                     continue 'outer;
                 }
             }
@@ -421,15 +469,13 @@ impl<'a> Loop<'a> {
         })
     }
 
-    /// Simulates `settings.runs` runs of `machine`, writing their dumps if there is an output
-    /// folder; returns its data set and its index in `simulated`.
-    fn simulate(&mut self, machine: &Machine) -> Result<(Dataset, usize), ImproveError> {
-        let s = self.settings;
+    /// Simulates `runs` runs of `machine`, writing their dumps if there is an output folder;
+    /// returns its data set and its index in `simulated`.
+    fn simulate(&mut self, machine: &Machine, runs: u32) -> Result<(Dataset, usize), ImproveError> {
         let index = self.simulated.len();
         let dir = format!("machines/m{index:03}");
-        let folder = self.out.map(|o| o.join(&dir));
-        if let Some(f) = &folder {
-            fs::create_dir_all(f).map_err(|why| ImproveError::Write {
+        if let Some(f) = self.out.map(|o| o.join(&dir)) {
+            fs::create_dir_all(&f).map_err(|why| ImproveError::Write {
                 path: f.clone(),
                 why,
             })?;
@@ -437,10 +483,28 @@ impl<'a> Loop<'a> {
             fs::write(&path, format!("{machine}\n"))
                 .map_err(|why| ImproveError::Write { path, why })?;
         }
+        self.simulated.push(Simulated {
+            index,
+            machine: machine.clone(),
+            runs: Vec::new(),
+            dir,
+        });
+        self.dumps.clear();
+        let data = self.simulate_more(runs)?;
+        Ok((data, index))
+    }
+
+    /// Simulates `runs` more runs of the machine simulated last; returns the data set of all
+    /// its runs.
+    fn simulate_more(&mut self, runs: u32) -> Result<Dataset, ImproveError> {
+        let s = self.settings;
+        let last = self.simulated.last().expect("a machine was simulated");
+        let (machine, dir) = (last.machine.clone(), last.dir.clone());
+        let folder = self.out.map(|o| o.join(&dir));
         let first = self.simulations;
         // Per run: run number, seed, score, dump.
         type Done = (u32, u64, f64, Vec<u8>);
-        let outcomes: Vec<Result<Done, ImproveError>> = (0..u64::from(s.runs))
+        let outcomes: Vec<Result<Done, ImproveError>> = (0..u64::from(runs))
             .into_par_iter()
             .map(|i| {
                 let j = first + i;
@@ -448,7 +512,7 @@ impl<'a> Loop<'a> {
                     ImproveError::Settings(format!("run {j} does not fit a run number"))
                 })?;
                 let seed = run_seed(s.seed, j);
-                let o = sim_hal::run(machine, &s.config, run, seed).map_err(|why| {
+                let o = sim_hal::run(&machine, &s.config, run, seed).map_err(|why| {
                     ImproveError::Run {
                         run,
                         machine: machine.to_string(),
@@ -458,8 +522,6 @@ impl<'a> Loop<'a> {
                 Ok((run, seed, o.score(), o.dump()))
             })
             .collect();
-        let mut builder = DatasetBuilder::new();
-        let mut runs = Vec::with_capacity(outcomes.len());
         for o in outcomes {
             let (run, seed, score, dump) = o?;
             let name = crate::campaign::dump_name(run);
@@ -474,19 +536,18 @@ impl<'a> Loop<'a> {
                 }
                 None => PathBuf::from(&dir).join(&name),
             };
-            builder
-                .add_bytes(&path, &dump)
-                .map_err(ImproveError::Load)?;
-            runs.push((run, seed, score));
+            self.dumps.push((path, dump));
+            self.simulated
+                .last_mut()
+                .expect("a machine was simulated")
+                .runs
+                .push((run, seed, score));
         }
-        self.simulations += u64::from(s.runs);
-        let data = builder.finish().map_err(ImproveError::Load)?;
-        self.simulated.push(Simulated {
-            index,
-            machine: machine.clone(),
-            runs,
-            dir,
-        });
-        Ok((data, index))
+        self.simulations += u64::from(runs);
+        let mut builder = DatasetBuilder::new();
+        for (path, dump) in &self.dumps {
+            builder.add_bytes(path, dump).map_err(ImproveError::Load)?;
+        }
+        builder.finish().map_err(ImproveError::Load)
     }
 }
