@@ -36,6 +36,8 @@ fn num(x: Option<f64>) -> String {
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Report {
     pub alpha: f64,
+    /// Whether screening went on down the estimate ranking past the promising neighbours.
+    pub beyond_promising: bool,
     /// The final machine's AutoMoDe string.
     pub best: String,
     /// Its mean score over its own runs.
@@ -44,6 +46,8 @@ pub struct Report {
     /// The accepted machines, start first.
     pub history: Vec<HistoryEntry>,
     pub k: usize,
+    /// Runs added to an accepted machine's own.
+    pub reference_runs: u32,
     pub robots: usize,
     pub runs_per_machine: u32,
     pub screen: &'static str,
@@ -57,6 +61,8 @@ pub struct Report {
     pub steps: u32,
     /// Why the loop ended.
     pub stop: &'static str,
+    /// Runs of each screening's first candidate.
+    pub top_runs: u32,
 }
 
 /// One accepted machine of the path.
@@ -82,6 +88,7 @@ pub fn report(o: &Outcome) -> Report {
     let best = o.best();
     Report {
         alpha: s.alpha,
+        beyond_promising: s.beyond_promising,
         best: best.machine.to_string(),
         best_mean: best.mean,
         budget: s.budget,
@@ -100,6 +107,7 @@ pub fn report(o: &Outcome) -> Report {
             })
             .collect(),
         k: s.k,
+        reference_runs: s.reference_runs,
         robots: s.config.mission.robots,
         runs_per_machine: s.runs,
         screen: s.screen.name(),
@@ -111,6 +119,7 @@ pub fn report(o: &Outcome) -> Report {
         start_mean: o.history[0].mean,
         steps: s.config.mission.steps,
         stop: o.stop.name(),
+        top_runs: s.top_runs(),
     }
 }
 
