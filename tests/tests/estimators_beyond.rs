@@ -246,7 +246,7 @@ fn a_state_the_robots_never_reached_leaves_the_other_targets_a_model_estimate() 
     )
     .unwrap();
     let e = evaluate(&evidence, &without, Likelihood::Exact);
-    let model = e.get(Estimator::Model).score.as_ref().copied();
+    let model = e.get(Estimator::Model).score;
     let naive = evidence.mean_score;
     let v = model.unwrap_or_else(|why| panic!("no model estimate: {why}"));
     // Removing a state no robot entered leaves the swarm as it was.
@@ -264,6 +264,6 @@ fn a_state_the_robots_never_reached_leaves_the_other_targets_a_model_estimate() 
     )
     .unwrap();
     let e = evaluate(&evidence, &without_phototaxis, Likelihood::Exact);
-    let why = e.get(Estimator::Model).score.clone().unwrap_err();
+    let why = e.get(Estimator::Model).score.unwrap_err();
     assert!(why.to_string().contains("never"), "{why}");
 }
