@@ -207,13 +207,14 @@ fn the_design_improves_over_iterations() {
     }
 }
 
+/// A three-state machine that scores well in [`Synthetic`].
+const GOOD: &str = "--nstates 3 --s0 2 --n0 1 --n0x0 0 --c0x0 5 --p0x0 0.5 \
+                    --s1 2 --n1 1 --n1x0 1 --c1x0 5 --p1x0 0.5 \
+                    --s2 2 --n2 1 --n2x0 0 --c2x0 5 --p2x0 0.5";
+
 #[test]
 fn initial_machines_are_raced_first() {
-    let good: Machine = "--nstates 3 --s0 2 --n0 1 --n0x0 0 --c0x0 5 --p0x0 0.5 \
-                         --s1 2 --n1 1 --n1x0 1 --c1x0 5 --p1x0 0.5 \
-                         --s2 2 --n2 1 --n2x0 0 --c2x0 5 --p2x0 0.5"
-        .parse()
-        .unwrap();
+    let good: Machine = GOOD.parse().unwrap();
     let mut settings = DesignSettings::new(2_000, 5);
     settings.initial = vec![good.clone()];
     let result = design(&space(), &Synthetic::new(), &settings, |_| {}).unwrap();
@@ -253,11 +254,7 @@ impl Evaluator for SecondCopyWins {
 fn of_identical_survivors_the_oldest_is_the_elite() {
     // irace's extractElites drops duplicates after ordering by id: the older copy stays, at its
     // own rank, though the younger ranked first.
-    let good: Machine = "--nstates 3 --s0 2 --n0 1 --n0x0 0 --c0x0 5 --p0x0 0.5 \
-                         --s1 2 --n1 1 --n1x0 1 --c1x0 5 --p1x0 0.5 \
-                         --s2 2 --n2 1 --n2x0 0 --c2x0 5 --p2x0 0.5"
-        .parse()
-        .unwrap();
+    let good: Machine = GOOD.parse().unwrap();
     let mut settings = DesignSettings::new(2_000, 5);
     settings.initial = vec![good.clone(), good.clone()];
     let evaluator = SecondCopyWins {

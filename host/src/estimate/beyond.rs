@@ -267,11 +267,35 @@ pub fn beyond(evidence: &Evidence, target: &Target, p: &KeyProbabilities) -> Bey
 }
 
 fn calibrated(naive: f64, n_bar: f64, reference: &BehaviourTerms, events: f64) -> f64 {
-    if reference.events > 0.0 {
-        naive * events / reference.events
+    model_score(naive, n_bar, events, reference.events, reference.scale)
+}
+
+/// The calibrated model estimate F̄ · v̂_π / v̂_b from the target's and the behaviour's expected
+/// events per robot; where the behaviour's vanish, v̂_π in reward units (`scale` per event).
+fn model_score(naive: f64, n_bar: f64, target: f64, behaviour: f64, scale: f64) -> f64 {
+    if behaviour > 0.0 {
+        naive * target / behaviour
     } else {
-        n_bar * reference.scale * events
+        n_bar * scale * target
     }
+}
+
+/// Each run's expected events Σ V^{L_e}(x₀ᵉ) under `model`, for the target's `plan` and the
+/// behaviour's own.
+fn per_run_events(
+    evidence: &Evidence,
+    model: &ObservationModel,
+    plan: &Plan,
+    reference: &BehaviourTerms,
+) -> (Vec<f64>, Vec<f64>) {
+    let keep = !reference.uniform;
+    let horizon = evidence.decisions.horizon;
+    let values_t = model.values(plan, horizon, keep);
+    let values_b = model.values(&reference.plan, horizon, keep);
+    (
+        initial_values(evidence, model, plan, &values_t),
+        initial_values(evidence, model, &reference.plan, &values_b),
+    )
 }
 
 fn centred(
@@ -321,25 +345,12 @@ pub(crate) fn resampled(
         out.model = influence.at(runs);
     } else if let Some(plan) = &parts.plan {
         let model = evidence.observations.fit(runs, parts.resolution);
-        let keep = !reference.uniform;
-        let horizon = evidence.decisions.horizon;
-        let plan_b = &reference.plan;
-        let values_b = model.values(plan_b, horizon, keep);
-        let values_t = model.values(plan, horizon, keep);
-        {
-            let per_run_t = initial_values(evidence, &model, plan, &values_t);
-            let per_run_b = initial_values(evidence, &model, plan_b, &values_b);
-            let vt: f64 = runs.iter().map(|&r| per_run_t[r]).sum();
-            let vb: f64 = runs.iter().map(|&r| per_run_b[r]).sum();
-            let n: f64 = runs.iter().map(|&r| reference.episodes[r]).sum();
-            if n > 0.0 {
-                let (vt, vb) = (vt / n, vb / n);
-                out.model = Some(if vb > 0.0 {
-                    naive * vt / vb
-                } else {
-                    n_bar * reference.scale * vt
-                });
-            }
+        let (per_run_t, per_run_b) = per_run_events(evidence, &model, plan, reference);
+        let vt: f64 = runs.iter().map(|&r| per_run_t[r]).sum();
+        let vb: f64 = runs.iter().map(|&r| per_run_b[r]).sum();
+        let n: f64 = runs.iter().map(|&r| reference.episodes[r]).sum();
+        if n > 0.0 {
+            out.model = Some(model_score(naive, n_bar, vt / n, vb / n, reference.scale));
         }
     }
     out
@@ -413,12 +424,7 @@ impl ModelInfluence {
         }
         let vt = expanded(&self.target, &self.target_slope) / n;
         let vb = expanded(&self.behaviour, &self.behaviour_slope) / n;
-        let (naive, n_bar) = (score / w, robots / w);
-        let v = if vb > 0.0 {
-            naive * vt / vb
-        } else {
-            n_bar * self.scale * vt
-        };
+        let v = model_score(score / w, robots / w, vt, vb, self.scale);
         Some(v).filter(|v| v.is_finite())
     }
 }
@@ -481,12 +487,5 @@ fn run_values(
     let model = evidence
         .observations
         .fit_weighted((0..runs).map(|r| (r, weight(r))), resolution);
-    let keep = !reference.uniform;
-    let horizon = evidence.decisions.horizon;
-    let values_t = model.values(plan, horizon, keep);
-    let values_b = model.values(&reference.plan, horizon, keep);
-    (
-        initial_values(evidence, &model, plan, &values_t),
-        initial_values(evidence, &model, &reference.plan, &values_b),
-    )
+    per_run_events(evidence, &model, plan, reference)
 }
