@@ -172,3 +172,100 @@ fn values_lists_each_state() {
     assert!(out.contains("0.0→S1: 2"), "{out}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn the_model_interval_gets_its_structural_error() {
+    let dir = dumps("structural");
+    let d = dir.to_str().unwrap();
+    let file = dir.join("structural-error.json");
+    std::fs::write(
+        &file,
+        r#"{"level": 0.95, "removal": {"factor": 0.5, "cases": 40}, "parameter": null,
+            "pooled": {"factor": 0.25, "cases": 60}, "source": "a test calibration"}"#,
+    )
+    .unwrap();
+    let f = file.to_str().unwrap();
+    let run = |extra: &[&str]| -> serde_json::Value {
+        let mut args = vec!["estimate", d, "--json"];
+        args.extend_from_slice(extra);
+        let (code, out, err) = pfsm(&args);
+        assert_eq!(code, 0, "{err}");
+        serde_json::from_str(&out).unwrap()
+    };
+    let check = |v: &serde_json::Value, change: &str, b: f64| {
+        let model = v["estimates"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|e| e["estimator"] == "model")
+            .unwrap();
+        let m = model["score"].as_f64().unwrap();
+        let (lo, hi) = (
+            model["interval"][0].as_f64().unwrap(),
+            model["interval"][1].as_f64().unwrap(),
+        );
+        let s = &v["structural"];
+        assert_eq!(s["change"], change, "{s}");
+        assert_eq!(s["factor"], b);
+        assert_eq!(s["source"], "a test calibration");
+        // Naive is 3: the term b·3 in quadrature with each side, cut at 0 (a foraging score).
+        let term = b * 3.0;
+        let want = [
+            (m - (m - lo).hypot(term)).max(0.0),
+            m + (hi - m).hypot(term),
+        ];
+        for (k, w) in want.iter().enumerate() {
+            let got = s["interval"][k].as_f64().unwrap();
+            assert!((got - w).abs() < 1e-9, "{k}: {got} vs {w}: {s}");
+        }
+        assert!(want[0] <= lo && hi <= want[1]);
+    };
+    // A parameter change takes the pooled factor (the file has none of its own), a removal
+    // its own.
+    check(
+        &run(&["--set", "0.0.p=0.25", "--structural-error", f]),
+        "parameter",
+        0.25,
+    );
+    check(
+        &run(&["--remove-state", "1", "--structural-error", f]),
+        "removal",
+        0.5,
+    );
+    // Without the option, the calibration that comes with pfsm for foraging; `none` turns it off.
+    let v = run(&["--set", "0.0.p=0.25"]);
+    assert!(v["structural"]["source"]
+        .as_str()
+        .unwrap()
+        .contains("--mission foraging"));
+    let v = run(&["--set", "0.0.p=0.25", "--structural-error", "none"]);
+    assert!(v.get("structural").is_none(), "{v}");
+    // A file that is not a calibration is a clear error naming it.
+    std::fs::write(&file, "{\"level\": 2}").unwrap();
+    let (code, _, err) = pfsm(&[
+        "estimate",
+        d,
+        "--set",
+        "0.0.p=0.25",
+        "--structural-error",
+        f,
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("structural-error.json"), "{err}");
+    std::fs::write(
+        &file,
+        r#"{"level": 1.5, "removal": null, "parameter": null, "pooled": null, "source": ""}"#,
+    )
+    .unwrap();
+    let (code, _, err) = pfsm(&[
+        "estimate",
+        d,
+        "--set",
+        "0.0.p=0.25",
+        "--structural-error",
+        f,
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("level 1.5"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

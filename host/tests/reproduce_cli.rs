@@ -56,6 +56,7 @@ fn quick_reproduction_writes_sane_outputs() {
         "summary.txt",
         "figure.svg",
         "figure.png",
+        "structural-error.json",
     ] {
         let p = out.join(f);
         assert!(
@@ -98,6 +99,32 @@ fn quick_reproduction_writes_sane_outputs() {
             assert!(!c["screening"].is_null());
         }
     }
+    // The structural error: fitted on the cases with a model interval and a truth; a widened
+    // interval holds the bootstrap one (cut at 0, the least foraging score).
+    let model = 7;
+    for x in r["structural"]["experiments"].as_array().unwrap() {
+        let of_kind: Vec<&Value> = cases
+            .iter()
+            .filter(|c| c["kind"] == x["kind"] && !c["truth"].is_null())
+            .filter(|c| c["estimates"][model]["interval"].is_array())
+            .collect();
+        assert_eq!(x["cases"].as_u64().unwrap() as usize, of_kind.len(), "{x}");
+        assert!(x["widened"].as_u64().unwrap() <= x["cases"].as_u64().unwrap());
+        for c in of_kind {
+            assert_eq!(c["estimates"][model]["estimator"], "Model");
+            if let Value::Array(w) = &c["structural_interval"] {
+                let b = c["estimates"][model]["interval"].as_array().unwrap();
+                let lo = b[0].as_f64().unwrap().max(0.0);
+                assert!(w[0].as_f64().unwrap() <= lo + 1e-12, "{c}");
+                assert!(w[1].as_f64().unwrap() >= b[1].as_f64().unwrap(), "{c}");
+            }
+        }
+    }
+    let fitted: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("structural-error.json")).unwrap())
+            .unwrap();
+    assert_eq!(fitted["level"], 0.95);
+    assert_eq!(fitted, r["structural"]["fitted"]);
     // Friedman runs on exactly the right blocks: the studied cases every estimator estimated
     // (strict), and all studied cases (fallback).
     for e in r["experiments"].as_array().unwrap() {

@@ -60,6 +60,15 @@ impl ScoreRule {
         }
     }
 
+    /// The range a swarm's score can take: objects and robot-steps are counts, the grid's score
+    /// is minus an age.
+    pub fn range(&self) -> (f64, f64) {
+        match self {
+            ScoreRule::Foraging { .. } | ScoreRule::Aggregation { .. } => (0.0, f64::INFINITY),
+            ScoreRule::GridExploration { .. } => (f64::NEG_INFINITY, 0.0),
+        }
+    }
+
     /// The grid cell (column, row) of a point, or `None` outside the grid (grid exploration only).
     #[inline]
     pub fn cell_of(&self, p: Vec2) -> Option<(u8, u8)> {

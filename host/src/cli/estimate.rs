@@ -12,8 +12,9 @@ use super::json::{
 };
 use crate::episode::{self, Dataset};
 use crate::estimate::{
-    evaluate, intervals, EstimateInterval, Estimation, Evidence, IntervalSettings, Likelihood,
-    ModelResampling, Modification, Rewards, ScoreEstimate, Setting, Target,
+    evaluate, intervals, Change, EstimateInterval, Estimation, Estimator, Evidence,
+    IntervalSettings, Likelihood, ModelResampling, Modification, Rewards, ScoreEstimate, Setting,
+    StructuralError, Target,
 };
 use crate::ope::{Diagnostics, Estimate, Evaluation};
 
@@ -52,10 +53,72 @@ pub struct EstimateReport {
     /// Why no interval could be computed; absent otherwise.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub intervals_undefined: Option<String>,
+    /// The model's interval with its structural error; absent without a calibration or a
+    /// model interval.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub structural: Option<StructuralReport>,
     pub states: Vec<StateReport>,
     /// Target states never visited in the behaviour data.
     pub skipped_states: Vec<u8>,
     pub analyzer: AnalyzerReport,
+}
+
+/// The model's interval once its structural error is added (`estimate::structural`).
+#[derive(Debug, Serialize)]
+pub struct StructuralReport {
+    /// `removal` or `parameter`: the kind of change whose factor was used.
+    pub change: Change,
+    /// b: the structural term is b times the naive estimate.
+    pub factor: f64,
+    /// `[lower, upper]`: the bootstrap interval of the model widened by b·|naive|.
+    pub interval: [f64; 2],
+    /// Where the calibration comes from.
+    pub source: String,
+}
+
+/// The calibration `--structural-error` names, or the built-in one of `mission`.
+fn structural_error(
+    arg: Option<&str>,
+    mission: pfsm_shared::trace::MissionKind,
+) -> Result<Option<StructuralError>> {
+    Ok(match arg {
+        Some("none") => None,
+        Some(path) => Some(StructuralError::read(std::path::Path::new(path))?),
+        None => crate::estimate::structural::builtin(mission),
+    })
+}
+
+/// The model's structural interval for `target`, if a calibration and a model interval exist.
+fn structural_report(
+    calibration: Option<&StructuralError>,
+    target: &Target,
+    e: &Estimation,
+    bounds: Option<&Result<Vec<EstimateInterval>, String>>,
+    range: (f64, f64),
+) -> Option<StructuralReport> {
+    let calibration = calibration?;
+    let model = e.get(Estimator::Model);
+    let estimate = *model.score.as_ref().ok()?;
+    let naive = *e.get(Estimator::Naive).score.as_ref().ok()?;
+    let interval = interval_of(model, bounds)?.interval.as_ref().ok()?;
+    let change = if target.removed.is_some() {
+        Change::Removal
+    } else {
+        Change::Parameter
+    };
+    let (lo, hi) = calibration.widen(
+        change,
+        estimate,
+        (interval.percentile.lower, interval.percentile.upper),
+        naive,
+        range,
+    )?;
+    Some(StructuralReport {
+        change,
+        factor: calibration.factor(change)?,
+        interval: [lo, hi],
+        source: calibration.source.clone(),
+    })
 }
 
 /// Estimate the swarm score of a modified machine from the traces of the machine that ran.
@@ -78,6 +141,11 @@ pub struct EstimateArgs {
     pub likelihood: Likelihood,
     #[command(flatten)]
     pub interval: IntervalArgs,
+    /// The model's structural error for its interval: a `structural-error.json` written by
+    /// `pfsm reproduce`, or `none`. Default: the calibration that comes with pfsm for the
+    /// data's mission (foraging and aggregation).
+    #[arg(long, value_name = "FILE|none")]
+    pub structural_error: Option<String>,
 }
 
 /// How the bootstrap intervals are computed.
@@ -150,6 +218,9 @@ pub fn run(args: EstimateArgs) -> Result<i32> {
     let bounds = args.interval.settings().map(|settings| {
         intervals(&evidence, &target, &e, &settings).map_err(|why| why.to_string())
     });
+    let calibration = structural_error(args.structural_error.as_deref(), data.mission.mission)?;
+    let range = sim_hal::Mission::of(data.mission.mission).score.range();
+    let structural = structural_report(calibration.as_ref(), &target, &e, bounds.as_ref(), range);
     let analyzer = crate::cli::analyzer::estimate(&data, &target);
     if args.data.json {
         let (analyzer_rows, analyzer_report) = analyzer_reports(&analyzer);
@@ -169,6 +240,7 @@ pub fn run(args: EstimateArgs) -> Result<i32> {
                 .chain(analyzer_rows)
                 .collect(),
             intervals_undefined: bounds.as_ref().and_then(|b| b.as_ref().err().cloned()),
+            structural,
             states: StateReport::all(&e),
             skipped_states: e.skipped_states.clone(),
             analyzer: analyzer_report,
@@ -194,6 +266,13 @@ pub fn run(args: EstimateArgs) -> Result<i32> {
             );
         }
         write_estimation(&mut out, &e, bounds.as_ref());
+        if let Some(r) = &structural {
+            let _ = writeln!(
+                out,
+                "model with its structural error (b = {:.3} × naive, {:?}; {}): [{:.2}, {:.2}]",
+                r.factor, r.change, r.source, r.interval[0], r.interval[1]
+            );
+        }
         crate::cli::analyzer::write(&mut out, &analyzer);
         print!("{out}");
     }

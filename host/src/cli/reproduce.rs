@@ -10,6 +10,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use crate::cli::estimate::ModelBootstrap;
 use crate::cli::mission::MissionChoice;
+use crate::estimate::StructuralError;
 use crate::reproduce::{self, Progress, Settings};
 
 #[derive(Debug, ClapArgs)]
@@ -49,6 +50,11 @@ pub struct Args {
     /// How the intervals' resamples recompute the model estimate (see `pfsm estimate --help`).
     #[arg(long, value_enum, default_value_t = ModelBootstrap::Linear)]
     pub model_bootstrap: ModelBootstrap,
+    /// Give the model's intervals the structural error of this calibration (a
+    /// `structural-error.json` of another reproduction) instead of fitting it on this
+    /// reproduction's other machines.
+    #[arg(long, value_name = "FILE")]
+    pub structural_error: Option<PathBuf>,
     /// Re-estimate the cases of the reproduction in this folder with today's estimators,
     /// keeping its designs, screening and truth runs (no simulation); outputs go to --out.
     #[arg(long, value_name = "DIR", conflicts_with_all = ["quick", "fsms", "behaviour_runs", "design_runs", "design_budget", "machines", "truth_runs"])]
@@ -92,6 +98,13 @@ impl Progress for Bars {
 
 pub fn run(args: Args) -> Result<i32> {
     let started = Instant::now();
+    let structural_error = match &args.structural_error {
+        Some(path) => Some((
+            StructuralError::read(path)?,
+            format!("the calibration {}", path.display()),
+        )),
+        None => None,
+    };
     if let Some(earlier) = &args.reanalyse {
         let bars = Bars {
             bar: Mutex::new(None),
@@ -100,6 +113,7 @@ pub fn run(args: Args) -> Result<i32> {
             earlier,
             &args.out,
             args.model_bootstrap.into(),
+            structural_error,
             &bars,
         )?;
         if let Some(bar) = bars.bar.lock().expect("progress lock").take() {
@@ -116,6 +130,7 @@ pub fn run(args: Args) -> Result<i32> {
     s.fsms = args.fsms;
     s.jobs = args.jobs;
     s.model_resampling = args.model_bootstrap.into();
+    s.structural_error = structural_error;
     if let Some(v) = args.behaviour_runs {
         s.behaviour_runs = v;
     }

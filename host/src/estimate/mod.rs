@@ -32,6 +32,7 @@ pub mod model;
 mod paper;
 mod prune;
 pub mod rewards;
+pub mod structural;
 mod target;
 mod values;
 
@@ -46,5 +47,6 @@ pub use likelihood::{Context, Likelihood, UnknownLikelihood, Unsupported};
 pub use paper::{estimate, evaluate, Estimation, NoEstimate, ScoreEstimate, StateEstimate};
 pub use prune::{prune, Removal};
 pub use rewards::{Calibration, Rewards, RunRewards};
+pub use structural::{Change, StructuralError};
 pub use target::{Modification, Setting, Target, TargetError, Unobservable};
 pub use values::{behaviour_values, proportional_return, StateValues};

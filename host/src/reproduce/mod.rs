@@ -23,7 +23,10 @@ use std::path::PathBuf;
 use pfsm_shared::trace::MissionKind;
 use sim_hal::{Mission, RunConfig};
 
-use crate::estimate::{IntervalSettings, ModelResampling};
+use crate::estimate::{IntervalSettings, ModelResampling, StructuralError};
+
+/// The coverage the model's structural error is calibrated for: the intervals' own level.
+pub const STRUCTURAL_LEVEL: f64 = 0.95;
 
 /// What to reproduce, and at which size.
 #[derive(Clone, Debug)]
@@ -59,6 +62,9 @@ pub struct Settings {
     pub interval_resamples: usize,
     /// How those resamples recompute the model estimate.
     pub model_resampling: ModelResampling,
+    /// A structural-error calibration for the model's intervals, and the file it came from
+    /// (`None`: fitted on this reproduction's other machines).
+    pub structural_error: Option<(StructuralError, String)>,
     pub robots: usize,
     /// Control steps per run (10 per second).
     pub steps: u32,
@@ -87,6 +93,7 @@ impl Settings {
             truth_runs: 100,
             interval_resamples: 200,
             model_resampling: ModelResampling::Linear,
+            structural_error: None,
             robots: 20,
             steps: 1200,
             jobs: 0,
@@ -388,6 +395,19 @@ pub fn run(
         .into_iter()
         .map(|k| results::experiment(k, &cases, resolution))
         .collect();
+    let structural = results::structural(
+        &mut cases,
+        settings
+            .structural_error
+            .as_ref()
+            .map(|(e, from)| (e, from.as_str())),
+        STRUCTURAL_LEVEL,
+        settings.run_config().mission.score.range(),
+        format!(
+            "pfsm reproduce --mission {} --seed {}: {}",
+            settings.mission, settings.seed, source
+        ),
+    );
     let report = results::Report {
         seed: settings.seed,
         quick,
@@ -403,6 +423,7 @@ pub fn run(
         subject_truths,
         cases,
         experiments,
+        structural,
         seconds: start.elapsed().as_secs_f64(),
     };
     report.write(&settings.out)?;

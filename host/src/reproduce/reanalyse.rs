@@ -64,6 +64,7 @@ pub fn reanalyse(
     earlier: &Path,
     out: &Path,
     model: ModelResampling,
+    structural_error: Option<(crate::estimate::StructuralError, String)>,
     progress: &dyn Progress,
 ) -> Result<Report, ReproduceError> {
     let start = std::time::Instant::now();
@@ -95,6 +96,7 @@ pub fn reanalyse(
     };
     settings.mission = old.mission;
     settings.model_resampling = model;
+    settings.structural_error = structural_error;
     let resolution = settings.run_config().mission.score.resolution();
     let subjects: Vec<Subject> = old
         .subjects
@@ -153,14 +155,28 @@ pub fn reanalyse(
         .into_iter()
         .map(|k| results::experiment(k, &cases, resolution))
         .collect();
+    let source = format!(
+        "{}; reanalysed from {}",
+        old.source.split("; reanalysed from").next().unwrap_or(""),
+        earlier.display()
+    );
+    let structural = results::structural(
+        &mut cases,
+        settings
+            .structural_error
+            .as_ref()
+            .map(|(e, from)| (e, from.as_str())),
+        super::STRUCTURAL_LEVEL,
+        settings.run_config().mission.score.range(),
+        format!(
+            "pfsm reproduce --mission {} --seed {}: {}",
+            old.mission, old.seed, source
+        ),
+    );
     let report = Report {
         seed: old.seed,
         quick: old.quick,
-        source: format!(
-            "{}; reanalysed from {}",
-            old.source.split("; reanalysed from").next().unwrap_or(""),
-            earlier.display()
-        ),
+        source,
         robots: old.robots,
         steps: old.steps,
         truth_runs: old.truth_runs,
@@ -172,6 +188,7 @@ pub fn reanalyse(
         subject_truths: old.subject_truths,
         cases,
         experiments,
+        structural,
         seconds: start.elapsed().as_secs_f64(),
     };
     report.write(out)?;

@@ -21,6 +21,7 @@ use super::subjects::Subject;
 use super::ReproduceError;
 use crate::campaign::{summarise, Summary};
 use crate::csv_text::CsvText;
+use crate::estimate::structural::{clamp, widen, CalibrationCase, Change, StructuralError};
 use crate::report::{BoxPlot, Group, Panel};
 use crate::stats::{friedman, spearman};
 
@@ -39,6 +40,9 @@ pub struct Case {
     pub errors: Vec<Option<f64>>,
     /// Whether each estimator's interval holds the true mean (`None`: no interval or truth).
     pub covered: Vec<Option<bool>>,
+    /// The model's interval with its structural error (see [`structural`]), where the model
+    /// has a bootstrap interval and a calibration exists.
+    pub structural_interval: Option<(f64, f64)>,
 }
 
 impl Case {
@@ -49,6 +53,7 @@ impl Case {
             truth: None,
             errors: vec![None; estimates.len()],
             covered: vec![None; estimates.len()],
+            structural_interval: None,
             estimates,
         }
     }
@@ -255,6 +260,136 @@ pub fn experiment(kind: Kind, cases: &[Case], resolution: f64) -> ExperimentResu
     }
 }
 
+/// How the model's intervals fare once its structural error is added (`estimate::structural`).
+#[derive(Clone, Debug, Serialize)]
+pub struct StructuralReport {
+    /// Fitted on every studied case of this reproduction: `structural-error.json`, for
+    /// `pfsm estimate --structural-error`.
+    pub fitted: StructuralError,
+    /// Where the cases' intervals got their factor: `leave-one-machine-out` (each studied
+    /// machine's cases from a fit on the other machines' cases) or the file given.
+    pub intervals_from: String,
+    pub experiments: Vec<StructuralExperiment>,
+}
+
+/// One experiment's model intervals with and without the structural term.
+#[derive(Clone, Debug, Serialize)]
+pub struct StructuralExperiment {
+    pub kind: Kind,
+    /// Studied cases with a model interval.
+    pub cases: usize,
+    /// Of those, the ones that got a structural interval, and the share holding the truth.
+    pub widened: usize,
+    pub coverage: Option<f64>,
+    pub median_width: Option<f64>,
+    /// The bootstrap intervals' coverage and median width on the same cases.
+    pub bootstrap_coverage: Option<f64>,
+    pub bootstrap_median_width: Option<f64>,
+}
+
+fn change_of(kind: Kind) -> Change {
+    match kind {
+        Kind::Pruning => Change::Removal,
+        Kind::Variation => Change::Parameter,
+    }
+}
+
+/// The studied cases of `kind` with a model estimate and interval, as calibration cases, with
+/// their indices in `cases`.
+fn calibration_cases(cases: &[Case], kind: Kind) -> Vec<(usize, CalibrationCase)> {
+    let model = Estimator::COMPARED
+        .iter()
+        .position(|&e| e == Estimator::Model);
+    let Some(model) = model else {
+        return Vec::new();
+    };
+    cases
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| c.modified.kind == kind)
+        .filter_map(|(i, c)| {
+            let e = &c.estimates[model];
+            let naive = *c.estimates[0].score.as_ref().ok()?;
+            Some((
+                i,
+                CalibrationCase {
+                    estimate: *e.score.as_ref().ok()?,
+                    interval: e.interval?,
+                    naive,
+                    truth: c.truth?.mean,
+                },
+            ))
+        })
+        .collect()
+}
+
+/// Fits the model's structural error on the studied cases and gives every case its widened
+/// interval: from `given` when there is one, else from a fit that leaves the case's own studied
+/// machine out (each machine's modifications share its behaviour data, so they are not
+/// exchangeable with each other, only with other machines').
+pub fn structural(
+    cases: &mut [Case],
+    given: Option<(&StructuralError, &str)>,
+    level: f64,
+    range: (f64, f64),
+    source: String,
+) -> StructuralReport {
+    let kinds = [Kind::Pruning, Kind::Variation];
+    let all: Vec<Vec<(usize, CalibrationCase)>> =
+        kinds.iter().map(|&k| calibration_cases(cases, k)).collect();
+    let strip = |v: &[(usize, CalibrationCase)]| v.iter().map(|x| x.1).collect::<Vec<_>>();
+    let fitted = StructuralError::fit(&strip(&all[0]), &strip(&all[1]), level, source);
+    let mut experiments = Vec::new();
+    for (&kind, of_kind) in kinds.iter().zip(&all) {
+        let change = change_of(kind);
+        let (mut covered, mut widths, mut boot_covered, mut boot_widths) =
+            (0usize, Vec::new(), 0usize, Vec::new());
+        for &(i, c) in of_kind {
+            let subject = cases[i].modified.subject;
+            let factor = match given {
+                Some((g, _)) => g.factor(change),
+                None => {
+                    let others = |v: &[(usize, CalibrationCase)]| -> Vec<CalibrationCase> {
+                        v.iter()
+                            .filter(|(j, _)| cases[*j].modified.subject != subject)
+                            .map(|x| x.1)
+                            .collect()
+                    };
+                    let (removals, parameters) = (others(&all[0]), others(&all[1]));
+                    StructuralError::fit(&removals, &parameters, level, String::new())
+                        .factor(change)
+                }
+            };
+            boot_covered += usize::from(c.interval.0 <= c.truth && c.truth <= c.interval.1);
+            boot_widths.push(c.interval.1 - c.interval.0);
+            if let Some(b) = factor {
+                let w = clamp(widen(b, c.estimate, c.interval, c.naive), range);
+                covered += usize::from(w.0 <= c.truth && c.truth <= w.1);
+                widths.push(w.1 - w.0);
+                cases[i].structural_interval = Some(w);
+            }
+        }
+        let share = |k: usize, n: usize| (n > 0).then(|| k as f64 / n as f64);
+        let median = |v: &[f64]| (!v.is_empty()).then(|| summarise(v).median);
+        experiments.push(StructuralExperiment {
+            kind,
+            cases: of_kind.len(),
+            widened: widths.len(),
+            coverage: share(covered, widths.len()),
+            median_width: median(&widths),
+            bootstrap_coverage: share(boot_covered, of_kind.len()),
+            bootstrap_median_width: median(&boot_widths),
+        });
+    }
+    StructuralReport {
+        fitted,
+        intervals_from: given.map_or("leave-one-machine-out".to_owned(), |(_, from)| {
+            from.to_owned()
+        }),
+        experiments,
+    }
+}
+
 /// Everything a reproduction found.
 #[derive(Clone, Debug, Serialize)]
 pub struct Report {
@@ -276,6 +411,8 @@ pub struct Report {
     pub subject_truths: Vec<Summary>,
     pub cases: Vec<Case>,
     pub experiments: Vec<ExperimentResult>,
+    /// The model's intervals with its structural error.
+    pub structural: StructuralReport,
     pub seconds: f64,
 }
 
@@ -378,6 +515,32 @@ impl Report {
                 );
             }
             s.push('\n');
+            if let Some(x) = self
+                .structural
+                .experiments
+                .iter()
+                .find(|x| x.kind == e.kind)
+            {
+                let pct = |c: Option<f64>| {
+                    c.map(|c| format!("{:.1}%", 100.0 * c))
+                        .unwrap_or_else(|| "–".into())
+                };
+                let _ = writeln!(
+                    s,
+                    "The model's intervals with its structural error (factor from {}; fitted on \
+                     all of this reproduction's cases: {}):\n\n| intervals | cases | coverage of \
+                     the truth | median width |\n|---|---|---|---|\n| bootstrap | {} | {} | {} |\n\
+                     | with structural error | {} | {} | {} |\n",
+                    self.structural.intervals_from,
+                    self.structural.fitted.describe(change_of(e.kind)),
+                    x.cases,
+                    pct(x.bootstrap_coverage),
+                    number(x.bootstrap_median_width),
+                    x.widened,
+                    pct(x.coverage),
+                    number(x.median_width),
+                );
+            }
         }
         if !self.subject_truths.is_empty() {
             let _ = writeln!(
@@ -551,6 +714,26 @@ impl Report {
                 rho.map(|r| format!("{r:.2}")).unwrap_or_else(|| "–".into()),
                 significant.map(|p| format!("{p:.2e}")).unwrap_or_else(|| "–".into())
             );
+            let structural = self
+                .structural
+                .experiments
+                .iter()
+                .find(|x| x.kind == e.kind);
+            if let (Estimator::Model, Some(x)) = (best.estimator, structural) {
+                if let (Some(cov), Some(w)) = (x.coverage, x.median_width) {
+                    let _ = writeln!(
+                        s,
+                        "    With its structural error ({}), the model's interval held the truth in \
+                         {:.0}% of {} cases, median width {} (bootstrap alone: {}): read the \
+                         estimate with that interval.",
+                        self.structural.intervals_from,
+                        100.0 * cov,
+                        x.widened,
+                        number(Some(w)),
+                        number(x.bootstrap_median_width)
+                    );
+                }
+            }
             winners.push(best.estimator);
         }
         if let Some(first) = winners.first() {
@@ -637,6 +820,8 @@ impl Report {
                 header.push(format!("{}{suffix}", e.column()));
             }
         }
+        header.push("Model_structural_lo".into());
+        header.push("Model_structural_hi".into());
         header.push("machine".into());
         let mut csv = CsvText::new(&header);
         let text = |x: Option<f64>| x.map(|v| v.to_string()).unwrap_or_default();
@@ -662,6 +847,8 @@ impl Report {
                 row.push(text(est.interval.map(|i| i.0)));
                 row.push(text(est.interval.map(|i| i.1)));
             }
+            row.push(text(c.structural_interval.map(|i| i.0)));
+            row.push(text(c.structural_interval.map(|i| i.1)));
             row.push(m.machine.to_string());
             csv.row(&row);
         }
@@ -714,6 +901,10 @@ impl Report {
             (serde_json::to_string_pretty(self)? + "\n").as_bytes(),
         )?;
         put("cases.csv", self.cases_csv().as_bytes())?;
+        put(
+            "structural-error.json",
+            (serde_json::to_string_pretty(&self.structural.fitted)? + "\n").as_bytes(),
+        )?;
         put("machines.csv", self.subjects_csv().as_bytes())?;
         put("tables.md", self.tables().as_bytes())?;
         put("summary.txt", self.summary().as_bytes())?;
