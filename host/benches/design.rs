@@ -51,6 +51,8 @@ struct Options {
     first_test: Option<usize>,
     /// `--ranking shared`: races order survivors over their shared instances (not irace).
     ranking: Ranking,
+    /// `--mutation RATE`: later candidates are mutants of their parents (not irace).
+    mutation: Option<f64>,
     /// `--children MACHINE`: sample children of this parent instead of designing.
     children: Option<String>,
     /// The iteration the children are sampled in (the model updated `iteration − 1` times).
@@ -65,7 +67,7 @@ fn usage(message: &str) -> ! {
     eprintln!(
         "error: {message}\nusage: design [--budgets 3000,10000] [--seeds 1-10|1,4,7] [--fresh 30] \
          [--jobs N] [--out FILE.jsonl] [--throughput SECONDS] [--summarise FILE...] \
-         [--first-test N] [--ranking irace|shared] [--children MACHINE [--iteration 2] [--new 47] [--count 5000]]"
+         [--first-test N] [--ranking irace|shared] [--mutation RATE] [--children MACHINE [--iteration 2] [--new 47] [--count 5000]]"
     );
     std::process::exit(2)
 }
@@ -100,6 +102,7 @@ fn options() -> Options {
         summarise: Vec::new(),
         first_test: None,
         ranking: Ranking::Irace,
+        mutation: None,
         children: None,
         iteration: 2,
         new: 47,
@@ -132,6 +135,13 @@ fn options() -> Options {
             }
             "--first-test" => o.first_test = numbers(&value()).first().map(|&n| n as usize),
             "--children" => o.children = Some(value()),
+            "--mutation" => {
+                let v = value();
+                o.mutation = match v.parse::<f64>() {
+                    Ok(r) if r > 0.0 && r <= 1.0 => Some(r),
+                    _ => usage(&format!("--mutation {v}: expected a rate in (0, 1]")),
+                }
+            }
             "--ranking" => {
                 o.ranking = match value().as_str() {
                     "irace" => Ranking::Irace,
@@ -228,6 +238,7 @@ fn run_designs(o: &Options, space: &Space, simulator: &Simulator) {
                 settings.first_test = t;
             }
             settings.ranking = o.ranking;
+            settings.mutation = o.mutation;
             let (wall, cpu) = (Instant::now(), cpu_seconds());
             let result = match design(space, simulator, &settings, |_| {}) {
                 Ok(r) => r,
@@ -290,6 +301,9 @@ fn variant(o: &Options) -> String {
     }
     if o.ranking == Ranking::Shared {
         parts.push("ranking shared".to_string());
+    }
+    if let Some(r) = o.mutation {
+        parts.push(format!("mutation {r}"));
     }
     parts.join(", ")
 }

@@ -149,6 +149,58 @@ fn same_seed_same_design_for_any_number_of_jobs() {
 }
 
 #[test]
+fn mutants_are_reproducible_and_stay_near_their_parents() {
+    let space = space();
+    let mut settings = DesignSettings::new(2_500, 11);
+    let irace = design(&space, &Synthetic::new(), &settings, |_| {}).unwrap();
+    settings.mutation = Some(0.1);
+    let serial = design(&space, &Synthetic::new(), &settings, |_| {}).unwrap();
+    settings.jobs = 3;
+    let parallel = design(&space, &Synthetic::new(), &settings, |_| {}).unwrap();
+    assert_eq!(serial, parallel, "mutants, 3 jobs");
+    // The first race is irace's in both (uniform samples); later candidates differ.
+    let first = |r: &pfsm_host::design::DesignResult| -> Vec<String> {
+        r.candidates
+            .iter()
+            .filter(|c| c.iteration == 1)
+            .map(|c| c.machine.to_string())
+            .collect()
+    };
+    assert_eq!(first(&serial), first(&irace));
+    assert_ne!(serial.candidates, irace.candidates);
+    // A mutant differs from its parent in a few values; irace's children in most of them.
+    let changed = |r: &pfsm_host::design::DesignResult| -> f64 {
+        let (mut differ, mut shared) = (0usize, 0usize);
+        for c in r.candidates.iter().filter(|c| c.iteration > 1) {
+            let parent = &r.candidates[c.parent.unwrap()].configuration;
+            for (a, b) in c.configuration.values().iter().zip(parent.values()) {
+                if let (Some(a), Some(b)) = (a, b) {
+                    shared += 1;
+                    differ += usize::from(a != b);
+                }
+            }
+        }
+        differ as f64 / shared as f64
+    };
+    let (mutants, children) = (changed(&serial), changed(&irace));
+    assert!(
+        mutants < 0.2,
+        "mutants changed {mutants} of their parents' values"
+    );
+    assert!(children > 0.4, "irace's children changed {children}");
+    // No mutant is a copy of its parent (a machine this large always has another neighbour).
+    for (i, c) in serial.candidates.iter().enumerate() {
+        if let Some(parent) = c.parent {
+            let parent = &serial.candidates[parent].configuration;
+            assert_ne!(&c.configuration, parent, "candidate {i}");
+        }
+    }
+    // A rate outside (0, 1] is refused.
+    settings.mutation = Some(0.0);
+    assert!(design(&space, &Synthetic::new(), &settings, |_| {}).is_err());
+}
+
+#[test]
 fn the_design_improves_over_iterations() {
     for seed in [1, 2, 3] {
         let settings = DesignSettings::new(5_000, seed);

@@ -51,9 +51,22 @@ pub struct DesignArgs {
     /// How the controller reaches the devices.
     #[arg(long, value_enum, default_value_t = ModeArg::Firmware)]
     pub mode: ModeArg,
+    /// Sample later candidates as mutants of their parent elite: each parameter the parent has
+    /// is drawn from irace's model with this probability and kept otherwise (not irace; see
+    /// docs/design.md, "Mutants"). Without it, irace's sampling draws every parameter.
+    #[arg(long, value_parser = parse_rate)]
+    pub mutation: Option<f64>,
     /// Machine-readable report (JSON) on stdout.
     #[arg(long)]
     pub json: bool,
+}
+
+/// A rate in (0, 1].
+fn parse_rate(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(r) if r > 0.0 && r <= 1.0 => Ok(r),
+        _ => Err(format!("`{text}` is not a rate in (0, 1]")),
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -103,6 +116,7 @@ pub fn run(args: DesignArgs) -> Result<i32> {
         0 => std::thread::available_parallelism().map_or(1, usize::from),
         n => n,
     };
+    settings.mutation = args.mutation;
     output::prepare(&args.out)?;
     let simulator = if args.no_dumps {
         Simulator::new(config.clone())

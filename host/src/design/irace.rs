@@ -39,7 +39,7 @@ pub use results::{
 pub use settings::{DesignError, DesignSettings, Instances, SettingsError};
 
 use super::evaluate::{Evaluator, Job, Runner};
-use super::model::{sample_near, sample_uniform, similar, Model};
+use super::model::{sample_mutant, sample_near, sample_uniform, similar, Model};
 use super::race::{race, RaceOutcome, RaceSettings};
 use super::random;
 use super::space::{Configuration, Space};
@@ -456,12 +456,24 @@ impl<E: Evaluator> Designer<'_, E> {
         (0..n)
             .map(|_| {
                 let parent = self.elites[random::weighted(&mut self.rng, weights)];
-                let c = sample_near(
-                    self.space,
-                    &self.state.candidates[parent].configuration,
-                    &self.models[&parent],
-                    &mut self.rng,
-                );
+                let from = &self.state.candidates[parent].configuration;
+                let model = &self.models[&parent];
+                let c = match self.settings.mutation {
+                    None => sample_near(self.space, from, model, &mut self.rng),
+                    Some(rate) => {
+                        // A mutant may keep every value; draw again (a bounded number of
+                        // times: a one-state parent without numeric parameters has few
+                        // neighbours, and a copy is then raced as irace would race it).
+                        let mut c = sample_mutant(self.space, from, model, rate, &mut self.rng);
+                        for _ in 0..MUTANT_DRAWS {
+                            if c != *from {
+                                break;
+                            }
+                            c = sample_mutant(self.space, from, model, rate, &mut self.rng);
+                        }
+                        c
+                    }
+                };
                 (c, parent)
             })
             .collect()
@@ -654,6 +666,9 @@ impl<E: Evaluator> Designer<'_, E> {
         }
     }
 }
+
+/// Draws of a mutant before a copy of its parent is accepted.
+const MUTANT_DRAWS: usize = 100;
 
 /// irace's soft-restart trigger: the elites whose models must be restarted because some pair of
 /// this race's candidates (elites and new ones) is nearly identical; a new candidate stands for

@@ -197,15 +197,60 @@ pub fn sample_near<R: RngCore>(
     model: &Model,
     rng: &mut R,
 ) -> Configuration {
+    sample_mutant(space, parent, model, 1.0, rng)
+}
+
+/// A configuration that keeps each of `parent`'s values with probability 1 − `rate` and draws
+/// the others from the parent's model as [`sample_near`] does, a categorical one among the
+/// levels other than the parent's (not irace: a mutation operator on top of its model). A value is kept only where the child has the parameter and the value is
+/// in the child's domain (a destination of a smaller child is drawn). Parameters the parent
+/// lacks (the states a child gains) are always drawn. `rate` 1 is irace's `sampleModel`; it
+/// is the share of the parent's parameters resampled, so a low rate explores a parent's
+/// neighbourhood instead of the whole space its model still covers.
+pub fn sample_mutant<R: RngCore>(
+    space: &Space,
+    parent: &Configuration,
+    model: &Model,
+    rate: f64,
+    rng: &mut R,
+) -> Configuration {
     let mut c = Configuration::empty(space.len());
     for index in 0..space.len() {
         if !space.is_active(index, &c) {
             continue;
         }
         let domain = space.domain_in(index, &c);
-        let v = match &model.params[index] {
-            ParamModel::Categorical(p) => random::weighted(rng, p) as f64,
-            ParamModel::Numeric { spread, last } => {
+        // The parent's value where the child can have it; drawn only below rate 1, so that
+        // irace's sampling spends the stream as irace does.
+        let inherited = parent.get(index).filter(|&v| domain.contains(v));
+        let (kept, changed) = match inherited {
+            Some(v) if rate < 1.0 => {
+                if random::unit(rng) >= rate {
+                    (Some(v), None)
+                } else {
+                    (None, Some(v))
+                }
+            }
+            _ => (None, None),
+        };
+        let v = match (kept, &model.params[index]) {
+            (Some(v), _) => v,
+            // A mutated level is another level: as a model converges on the parent's, drawing
+            // from it would give the parent's level back and the mutant would stop moving.
+            (None, ParamModel::Categorical(p)) => match changed {
+                Some(old)
+                    if p.iter()
+                        .enumerate()
+                        .any(|(l, &w)| l != old as usize && w > 0.0) =>
+                {
+                    let mut others = p.clone();
+                    others[old as usize] = 0.0;
+                    random::weighted(rng, &others) as f64
+                }
+                Some(old) => old,
+                None => random::weighted(rng, p) as f64,
+            },
+            (None, ParamModel::Numeric { spread, last }) => {
                 match parent.get(index).or(*last).filter(|&m| domain.contains(m)) {
                     None => uniform(space, domain, rng),
                     Some(mean) => {
@@ -437,5 +482,57 @@ mod tests {
             .filter(|_| sample_near(&space, &parent, &model, &mut rng).get(n) == Some(1.0))
             .count();
         assert!((1_800..2_200).contains(&ones), "{ones} of 4000");
+    }
+
+    #[test]
+    fn a_mutant_keeps_each_parent_value_with_probability_one_minus_the_rate() {
+        let space = space();
+        let parent = configuration(
+            &space,
+            "--nstates 3 --s0 0 --rwm0 50 --n0 2 --n0x0 1 --c0x0 0 --p0x0 0.5 --n0x1 0 \
+             --c0x1 4 --p0x1 3 --w0x1 7.5 --s1 2 --n1 1 --n1x0 0 --c1x0 2 --p1x0 0.25 --s2 4 \
+             --att2 2.5 --n2 1 --n2x0 1 --c2x0 5 --p2x0 0.75",
+        );
+        // An initial model is far from the parent: a drawn value rarely equals the kept one.
+        let model = Model::initial(&space, &parent);
+        let mut rng = Pcg64::seed_from_u64(13);
+        let draws = 4_000;
+        let rate = 0.1;
+        let (mut states_kept, mut kept, mut had) = (0, 0, 0);
+        for _ in 0..draws {
+            let c = sample_mutant(&space, &parent, &model, rate, &mut rng);
+            if c.get(0) == parent.get(0) {
+                states_kept += 1;
+            }
+            // Every value the child has is valid where it is.
+            for i in 0..space.len() {
+                assert_eq!(c.get(i).is_some(), space.is_active(i, &c), "parameter {i}");
+                if let Some(v) = c.get(i) {
+                    assert!(space.domain_in(i, &c).contains(v), "parameter {i} = {v}");
+                }
+            }
+            // Among the children that kept the parent's size, the share of parameters kept.
+            if c.get(0) == parent.get(0) {
+                for i in 1..space.len() {
+                    if let (Some(a), Some(b)) = (c.get(i), parent.get(i)) {
+                        had += 1;
+                        kept += usize::from(a == b);
+                    }
+                }
+            }
+        }
+        // NumStates: kept with 0.9, plus 0.1 × P(a uniform-ish draw of 3) ≈ 0.9 + 0.1/6.
+        let share = states_kept as f64 / draws as f64;
+        assert!((share - 0.917).abs() < 0.02, "NumStates kept in {share}");
+        let share = kept as f64 / had as f64;
+        assert!((0.9..0.96).contains(&share), "parameters kept: {share}");
+        // Rate 1 is irace's sampling, draw for draw.
+        let (mut a, mut b) = (Pcg64::seed_from_u64(14), Pcg64::seed_from_u64(14));
+        for _ in 0..50 {
+            assert_eq!(
+                sample_mutant(&space, &parent, &model, 1.0, &mut a),
+                sample_near(&space, &parent, &model, &mut b)
+            );
+        }
     }
 }

@@ -204,6 +204,9 @@ pub struct DesignSummary {
     pub mission: String,
     /// `firmware` or `direct`.
     pub mode: &'static str,
+    /// The mutation rate of the sampling, if not irace's (absent: irace's sampling).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mutation: Option<f64>,
     pub robots: usize,
     /// How a run's seeds follow from its evaluation, in words.
     pub run_rule: &'static str,
@@ -239,6 +242,7 @@ pub fn summary(result: &DesignResult, info: &DesignInfo<'_>) -> DesignSummary {
             Mode::Firmware => "firmware",
             Mode::Direct => "direct",
         },
+        mutation: info.settings.mutation,
         robots: c.mission.robots,
         run_rule: "evaluation e is run number e, seeded with its instance's seed; robot r's controller seed = sim_hal::swarm::robot_seed(seed, r)",
         seed: info.settings.seed,

@@ -56,6 +56,10 @@ pub struct DesignSettings {
     pub initial: Vec<Machine>,
     /// How each race orders its survivors (irace's `overall_ranks` by default).
     pub ranking: Ranking,
+    /// `Some(rate)`: later candidates are mutants of their parent (each parameter the parent
+    /// has is drawn from its model with probability `rate`, kept otherwise, and a child equal
+    /// to its parent is drawn again); `None`: irace's sampling, every parameter drawn.
+    pub mutation: Option<f64>,
 }
 
 impl DesignSettings {
@@ -80,6 +84,7 @@ impl DesignSettings {
             instances: Instances::Generated,
             initial: Vec::new(),
             ranking: Ranking::Irace,
+            mutation: None,
         }
     }
 
@@ -115,6 +120,9 @@ impl DesignSettings {
                 "soft_restart_threshold",
                 "must be a finite non-negative number",
             );
+        }
+        if self.mutation.is_some_and(|r| !(r > 0.0 && r <= 1.0)) {
+            return bad("mutation", "must be in (0, 1]");
         }
         if matches!(&self.instances, Instances::List(l) if l.is_empty()) {
             return bad("instances", "the list of seeds is empty");
