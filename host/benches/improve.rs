@@ -1,6 +1,6 @@
 //! `pfsm improve`'s comparison: OPE screening against random screening, on the ten exp1 foraging
 //! machines of AutoMoDe (`data/automode-fsms/exp1_fsm_epuck_foraging.txt`) and ten designs of
-//! `pfsm design --budget 3000` (`data/improve/designs.txt`), measured on fresh runs.
+//! `pfsm design --budget 3000 --sampler irace` (`data/improve/designs.txt`), measured on fresh runs.
 //!
 //! A case is one start machine, one screen and one seed: the loop runs with the largest budget
 //! (no dumps given: the start machine's runs are simulated first and counted), and since nothing

@@ -51,11 +51,15 @@ pub struct DesignArgs {
     /// How the controller reaches the devices.
     #[arg(long, value_enum, default_value_t = ModeArg::Firmware)]
     pub mode: ModeArg,
-    /// Sample later candidates as mutants of their parent elite: each parameter the parent has
-    /// is drawn from irace's model with this probability and kept otherwise (not irace; see
-    /// docs/design.md, "Mutants"). Without it, irace's sampling draws every parameter.
-    #[arg(long, value_parser = parse_rate)]
-    pub mutation: Option<f64>,
+    /// How later candidates are sampled around the elites: `mutants` (the default) keep each of
+    /// their parent's values with probability 1 − `--mutation-rate` and draw the others from
+    /// irace's model; `irace` draws every value, as irace 3.5 does. Mutants design better at
+    /// the measured budgets (docs/design.md, "Mutants").
+    #[arg(long, value_enum, default_value_t = SamplerArg::Mutants)]
+    pub sampler: SamplerArg,
+    /// With `--sampler mutants`: the probability that a parameter is drawn again.
+    #[arg(long, default_value_t = 0.1, value_parser = parse_rate)]
+    pub mutation_rate: f64,
     /// Machine-readable report (JSON) on stdout.
     #[arg(long)]
     pub json: bool,
@@ -67,6 +71,14 @@ fn parse_rate(text: &str) -> Result<f64, String> {
         Ok(r) if r > 0.0 && r <= 1.0 => Ok(r),
         _ => Err(format!("`{text}` is not a rate in (0, 1]")),
     }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum SamplerArg {
+    /// Mutants of the parent elite.
+    Mutants,
+    /// irace 3.5's sampling model.
+    Irace,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -116,7 +128,10 @@ pub fn run(args: DesignArgs) -> Result<i32> {
         0 => std::thread::available_parallelism().map_or(1, usize::from),
         n => n,
     };
-    settings.mutation = args.mutation;
+    settings.mutation = match args.sampler {
+        SamplerArg::Mutants => Some(args.mutation_rate),
+        SamplerArg::Irace => None,
+    };
     output::prepare(&args.out)?;
     let simulator = if args.no_dumps {
         Simulator::new(config.clone())

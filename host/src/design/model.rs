@@ -201,8 +201,8 @@ pub fn sample_near<R: RngCore>(
 }
 
 /// A configuration that keeps each of `parent`'s values with probability 1 − `rate` and draws
-/// the others from the parent's model as [`sample_near`] does, a categorical one among the
-/// levels other than the parent's (not irace: a mutation operator on top of its model). A value is kept only where the child has the parameter and the value is
+/// the others from the parent's model as [`sample_near`] does (not irace: a mutation operator on
+/// top of its model). A value is kept only where the child has the parameter and the value is
 /// in the child's domain (a destination of a smaller child is drawn). Parameters the parent
 /// lacks (the states a child gains) are always drawn. `rate` 1 is irace's `sampleModel`; it
 /// is the share of the parent's parameters resampled, so a low rate explores a parent's
@@ -220,36 +220,21 @@ pub fn sample_mutant<R: RngCore>(
             continue;
         }
         let domain = space.domain_in(index, &c);
-        // The parent's value where the child can have it; drawn only below rate 1, so that
-        // irace's sampling spends the stream as irace does.
-        let inherited = parent.get(index).filter(|&v| domain.contains(v));
-        let (kept, changed) = match inherited {
-            Some(v) if rate < 1.0 => {
-                if random::unit(rng) >= rate {
-                    (Some(v), None)
-                } else {
-                    (None, Some(v))
-                }
-            }
-            _ => (None, None),
+        // Drawn only below rate 1, so that irace's sampling spends the stream as irace does.
+        let kept = if rate < 1.0 {
+            parent
+                .get(index)
+                .filter(|&v| domain.contains(v))
+                .filter(|_| random::unit(rng) >= rate)
+        } else {
+            None
         };
         let v = match (kept, &model.params[index]) {
             (Some(v), _) => v,
-            // A mutated level is another level: as a model converges on the parent's, drawing
-            // from it would give the parent's level back and the mutant would stop moving.
-            (None, ParamModel::Categorical(p)) => match changed {
-                Some(old)
-                    if p.iter()
-                        .enumerate()
-                        .any(|(l, &w)| l != old as usize && w > 0.0) =>
-                {
-                    let mut others = p.clone();
-                    others[old as usize] = 0.0;
-                    random::weighted(rng, &others) as f64
-                }
-                Some(old) => old,
-                None => random::weighted(rng, p) as f64,
-            },
+            // A drawn level may be the parent's again: as a model converges on the parent's
+            // levels, mutants change mostly numeric values (drawing among the other levels
+            // instead designed no better: docs/design.md, "Mutants").
+            (None, ParamModel::Categorical(p)) => random::weighted(rng, p) as f64,
             (None, ParamModel::Numeric { spread, last }) => {
                 match parent.get(index).or(*last).filter(|&m| domain.contains(m)) {
                     None => uniform(space, domain, rng),
