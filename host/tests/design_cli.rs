@@ -56,6 +56,8 @@ fn design_writes_its_result_and_dumps() {
     assert!(used <= 1350 && used > 1000, "{used}");
     assert_eq!(doc["robots"], 2);
     assert_eq!(doc["steps"], 30);
+    // Mutants by default, their rate recorded; irace's sampling on request.
+    assert_eq!(doc["mutation"], 0.1);
     // elites.txt: the JSON's elites, best first, as AutoMoDe strings.
     let elites = std::fs::read_to_string(dir.join("elites.txt")).unwrap();
     let listed: Vec<&str> = elites.lines().collect();
@@ -141,7 +143,24 @@ fn design_writes_its_result_and_dumps() {
     let csv = std::fs::read_to_string(quiet.join("evaluations.csv")).unwrap();
     assert_eq!(csv.lines().count() as u64, used + 1);
     assert!(csv.lines().skip(1).all(|l| l.ends_with(',')), "no files");
-    for d in [dir, quiet] {
+    // irace's sampling: another design from the same seed, without a mutation rate.
+    let irace = scratch("irace");
+    let mut args = tiny(irace.to_str().unwrap(), "2");
+    args.extend([
+        "--no-dumps".into(),
+        "--json".into(),
+        "--sampler".into(),
+        "irace".into(),
+    ]);
+    let (code, stdout, stderr) = run(&args);
+    assert_eq!(code, 0, "{stderr}");
+    let other: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert!(other.get("mutation").is_none(), "{other}");
+    assert_ne!(
+        std::fs::read(dir.join("candidates.csv")).unwrap(),
+        std::fs::read(irace.join("candidates.csv")).unwrap()
+    );
+    for d in [dir, quiet, irace] {
         std::fs::remove_dir_all(d).unwrap();
     }
 }
@@ -185,6 +204,11 @@ fn usage_errors() {
         1,
         "said once: {stderr}"
     );
+    let mut args = tiny(out, "1");
+    args.extend(["--mutation-rate".into(), "0".into()]);
+    let (code, _, stderr) = run(&args);
+    assert_eq!(code, 2);
+    assert!(stderr.contains("not a rate in (0, 1]"), "{stderr}");
     let mut args = tiny(out, "1");
     args[2] = "flocking".into();
     let (code, _, stderr) = run(&args);
