@@ -53,8 +53,8 @@ pub struct DesignArgs {
     pub mode: ModeArg,
     /// How later candidates are sampled around the elites: `mutants` (the default) keep each of
     /// their parent's values with probability 1 − `--mutation-rate` and draw the others from
-    /// irace's model; `irace` draws every value, as irace 3.5 does. Mutants design better at
-    /// the measured budgets (docs/design.md, "Mutants").
+    /// irace's model; `irace` draws every value, as irace 3.5 does. Mutants designed better in
+    /// the measurements of docs/design.md ("Mutants").
     #[arg(long, value_enum, default_value_t = SamplerArg::Mutants)]
     pub sampler: SamplerArg,
     /// With `--sampler mutants`: the probability that a parameter is drawn again.
