@@ -151,6 +151,10 @@ impl DecisionData {
         let mut memo = control
             .filter(|c| !c.model.resolution.reads_neighbours)
             .map(|c| ActionValues::new(horizon, c.plan.len(), machine.len()));
+        // Beyond where the induction settled, Q is affine in τ: one (A, B) per (x, destination).
+        let mut settled = control
+            .filter(|c| c.values.settled_after() + 1 < horizon)
+            .map(|c| SettledValues::new(c.values.settled_after(), c.plan.len(), machine.len()));
         for e in &self.episodes {
             episodes[e.run] += 1.0;
             let row = e.run * horizon;
@@ -189,11 +193,19 @@ impl DecisionData {
                             };
                             let x = (j, o, k);
                             let xi = c.plan.index(j, false, o, k);
-                            let mut q_of = |to: (usize, bool)| match memo.as_mut() {
-                                Some(m) => m.get(tau, xi, to, || {
-                                    c.model.action_value(c.plan, c.values, tau, x, to)
-                                }),
-                                None => c.model.action_value(c.plan, c.values, tau, x, to),
+                            let mut q_of = |to: (usize, bool)| {
+                                if let Some(s) = settled.as_mut().filter(|s| tau > s.after + 1) {
+                                    let (a, b) = s.get(xi, to, || {
+                                        c.model.settled_action_value(c.plan, c.values, x, to)
+                                    });
+                                    return a + (tau - 1 - s.after) as f64 * b;
+                                }
+                                match memo.as_mut() {
+                                    Some(m) => m.get(tau, xi, to, || {
+                                        c.model.action_value(c.plan, c.values, tau, x, to)
+                                    }),
+                                    None => c.model.action_value(c.plan, c.values, tau, x, to),
+                                }
                             };
                             if step.entering
                                 || t == 0
@@ -265,6 +277,41 @@ impl ActionValues {
         let i = (tau * self.len + x) * self.slots + slot;
         match self.values.get(i) {
             Some(v) if !v.is_nan() => *v,
+            Some(_) => {
+                let v = f();
+                self.values[i] = v;
+                v
+            }
+            None => f(),
+        }
+    }
+}
+
+/// Q^τ(x, a) = A + (τ − 1 − after)·B beyond the step `after` where the backward induction
+/// settled: (A, B) computed once per (x, destination).
+struct SettledValues {
+    after: usize,
+    slots: usize,
+    /// NaN where not computed yet.
+    values: Vec<(f64, f64)>,
+}
+
+impl SettledValues {
+    fn new(after: usize, len: usize, states: usize) -> Self {
+        let slots = states + 1;
+        SettledValues {
+            after,
+            slots,
+            values: vec![(f64::NAN, f64::NAN); len * slots],
+        }
+    }
+
+    #[inline]
+    fn get(&mut self, x: usize, to: (usize, bool), f: impl FnOnce() -> (f64, f64)) -> (f64, f64) {
+        let slot = if to.1 { 1 + to.0 } else { 0 };
+        let i = x * self.slots + slot;
+        match self.values.get(i) {
+            Some(v) if !v.0.is_nan() => *v,
             Some(_) => {
                 let v = f();
                 self.values[i] = v;

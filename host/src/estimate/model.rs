@@ -747,6 +747,27 @@ impl ObservationModel {
         self.continuation(plan, plan.behaviour[j], o, k, to, next)
     }
 
+    /// Q^τ(x, a → `to`) for τ − 1 beyond where the induction settled, as (A, B) with
+    /// Q^τ = A + (τ − 1 − settled)·B: V^{τ−1} = V^settled + (τ − 1 − settled)·increment is affine
+    /// in τ, so one pass over the successors serves every later τ.
+    pub fn settled_action_value(
+        &self,
+        plan: &Plan,
+        values: &Values,
+        x: (usize, usize, usize),
+        to: (usize, bool),
+    ) -> (f64, f64) {
+        let (j, o, k) = x;
+        let base = values.at(values.settled_after());
+        let (mut a, mut b) = (0.0, 0.0);
+        for succ in self.successors(plan.behaviour[j], o, k) {
+            let x = plan.index(to.0, to.1, succ.observation as usize, succ.context as usize);
+            a += succ.probability * (succ.reward + base.get(x));
+            b += succ.probability * values.step[x];
+        }
+        (a, b)
+    }
+
     /// V^τ(x) for a non-entering x at the exact observation `observed` (which matters where the
     /// class lumps several neighbour counts), from Q^τ.
     pub fn state_value_at(
