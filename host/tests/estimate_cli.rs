@@ -242,30 +242,26 @@ fn the_model_interval_gets_its_structural_error() {
     assert!(v.get("structural").is_none(), "{v}");
     // A file that is not a calibration is a clear error naming it.
     std::fs::write(&file, "{\"level\": 2}").unwrap();
-    let (code, _, err) = pfsm(&[
-        "estimate",
-        d,
-        "--set",
-        "0.0.p=0.25",
-        "--structural-error",
-        f,
-    ]);
-    assert_eq!(code, 2);
+    let refused = || {
+        let (code, _, err) = pfsm(&[
+            "estimate",
+            d,
+            "--set",
+            "0.0.p=0.25",
+            "--structural-error",
+            f,
+        ]);
+        assert_eq!(code, 2);
+        err
+    };
+    let err = refused();
     assert!(err.contains("structural-error.json"), "{err}");
     std::fs::write(
         &file,
         r#"{"level": 1.5, "removal": null, "parameter": null, "pooled": null, "source": ""}"#,
     )
     .unwrap();
-    let (code, _, err) = pfsm(&[
-        "estimate",
-        d,
-        "--set",
-        "0.0.p=0.25",
-        "--structural-error",
-        f,
-    ]);
-    assert_eq!(code, 2);
+    let err = refused();
     assert!(err.contains("level 1.5"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -273,8 +273,7 @@ impl ActionValues {
     /// Q for destination `to` at (τ, x), computed by `f` the first time.
     #[inline]
     fn get(&mut self, tau: usize, x: usize, to: (usize, bool), f: impl FnOnce() -> f64) -> f64 {
-        let slot = if to.1 { 1 + to.0 } else { 0 };
-        let i = (tau * self.len + x) * self.slots + slot;
+        let i = (tau * self.len + x) * self.slots + slot(to);
         match self.values.get(i) {
             Some(v) if !v.is_nan() => *v,
             Some(_) => {
@@ -284,6 +283,16 @@ impl ActionValues {
             }
             None => f(),
         }
+    }
+}
+
+/// A destination's slot in the Q tables: stay, then enter each target state.
+#[inline]
+fn slot(to: (usize, bool)) -> usize {
+    if to.1 {
+        1 + to.0
+    } else {
+        0
     }
 }
 
@@ -308,8 +317,7 @@ impl SettledValues {
 
     #[inline]
     fn get(&mut self, x: usize, to: (usize, bool), f: impl FnOnce() -> (f64, f64)) -> (f64, f64) {
-        let slot = if to.1 { 1 + to.0 } else { 0 };
-        let i = x * self.slots + slot;
+        let i = x * self.slots + slot(to);
         match self.values.get(i) {
             Some(v) if !v.0.is_nan() => *v,
             Some(_) => {

@@ -73,6 +73,27 @@ pub struct Settings {
 }
 
 impl Settings {
+    /// The structural-error calibration of these cases and the coverage it gives
+    /// (`results::structural`), named after this reproduction.
+    pub(super) fn structural(
+        &self,
+        cases: &mut [results::Case],
+        source: &str,
+    ) -> results::StructuralReport {
+        results::structural(
+            cases,
+            self.structural_error
+                .as_ref()
+                .map(|(e, from)| (e, from.as_str())),
+            STRUCTURAL_LEVEL,
+            self.run_config().mission.score.range(),
+            format!(
+                "pfsm reproduce --mission {} --seed {}: {source}",
+                self.mission, self.seed
+            ),
+        )
+    }
+
     /// The default reproduction: about ten minutes on two cores.
     pub fn full(out: PathBuf, seed: u64) -> Settings {
         Settings {
@@ -395,19 +416,7 @@ pub fn run(
         .into_iter()
         .map(|k| results::experiment(k, &cases, resolution))
         .collect();
-    let structural = results::structural(
-        &mut cases,
-        settings
-            .structural_error
-            .as_ref()
-            .map(|(e, from)| (e, from.as_str())),
-        STRUCTURAL_LEVEL,
-        settings.run_config().mission.score.range(),
-        format!(
-            "pfsm reproduce --mission {} --seed {}: {}",
-            settings.mission, settings.seed, source
-        ),
-    );
+    let structural = settings.structural(&mut cases, &source);
     let report = results::Report {
         seed: settings.seed,
         quick,

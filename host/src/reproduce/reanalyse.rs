@@ -160,19 +160,7 @@ pub fn reanalyse(
         old.source.split("; reanalysed from").next().unwrap_or(""),
         earlier.display()
     );
-    let structural = results::structural(
-        &mut cases,
-        settings
-            .structural_error
-            .as_ref()
-            .map(|(e, from)| (e, from.as_str())),
-        super::STRUCTURAL_LEVEL,
-        settings.run_config().mission.score.range(),
-        format!(
-            "pfsm reproduce --mission {} --seed {}: {}",
-            old.mission, old.seed, source
-        ),
-    );
+    let structural = settings.structural(&mut cases, &source);
     let report = Report {
         seed: old.seed,
         quick: old.quick,
