@@ -295,6 +295,29 @@ impl Machine {
         self.states.is_empty()
     }
 
+    /// Which states can ever act (indexed by state; states past [`Machine::len`] are false):
+    /// those reachable from the initial state through the transitions. The others never run,
+    /// whatever they hold.
+    pub fn reachable(&self) -> [bool; MAX_STATES] {
+        let mut seen = [false; MAX_STATES];
+        let mut stack = [0u8; MAX_STATES];
+        let mut pending = 1;
+        seen[0] = true;
+        while pending > 0 {
+            pending -= 1;
+            let s = stack[pending] as usize;
+            for t in &self.states[s].transitions {
+                let d = t.destination as usize;
+                if !seen[d] {
+                    seen[d] = true;
+                    stack[pending] = t.destination;
+                    pending += 1;
+                }
+            }
+        }
+        seen
+    }
+
     /// The machine without state `r`: states above `r` move down by one, transitions into `r` are
     /// dropped, and if `r` was the initial state the lowest remaining state becomes initial.
     /// A state left without transitions simply never leaves.

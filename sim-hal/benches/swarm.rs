@@ -10,7 +10,7 @@ use std::time::Instant;
 
 use pfsm_shared::parse;
 use pfsm_shared::trace::MissionKind;
-use sim_hal::{record, replay, run, Mission, Mode, RunConfig};
+use sim_hal::{record, replay, run, run_score, Mission, Mode, RunConfig};
 
 const CANONICAL: &str = "--nstates 2 --s0 0 --rwm0 5 --n0 1 --n0x0 0 --c0x0 0 --p0x0 0.54 --s1 2 --n1 1 --n1x0 0 --c1x0 2 --p1x0 0.12";
 /// A four-state machine from the AutoMoDe foraging results (attraction, neighbour conditions).
@@ -85,7 +85,33 @@ fn measure_firmware_alone(label: &str, machine: &str) {
 /// instruction counts under `valgrind --tool=callgrind` (wall time is meaningless on a loaded host).
 /// With `SWARM_BENCH_REPLAY=1` as well, the runs are recorded first and only their replays
 /// counted (subtract a run of `SWARM_BENCH_COUNT=0`, which only records).
+/// `SWARM_BENCH_MACHINES=FILE` replaces the canonical machine by the AutoMoDe strings of FILE
+/// (one per line), each run N times: a design's mix of machines (`SWARM_BENCH_MODE=direct` without
+/// the firmware's drivers, `SWARM_BENCH_SCORE=1` scores alone as a design without dumps runs them).
 fn count_only(runs: u64) {
+    if let Ok(file) = std::env::var("SWARM_BENCH_MACHINES") {
+        let text = std::fs::read_to_string(&file).expect("a readable machine list");
+        let score_only = std::env::var_os("SWARM_BENCH_SCORE").is_some();
+        let mode = match std::env::var("SWARM_BENCH_MODE").as_deref() {
+            Ok("direct") => Mode::Direct,
+            _ => Mode::Firmware,
+        };
+        let config = RunConfig {
+            mode,
+            ..RunConfig::new(Mission::foraging())
+        };
+        for line in text.lines().filter(|l| !l.trim().is_empty()) {
+            let m = parse(line).expect("valid machine");
+            for seed in 0..runs {
+                if score_only {
+                    black_box(run_score(&m, &config, 0, seed).expect("run"));
+                } else {
+                    black_box(run(&m, &config, 0, seed).expect("run"));
+                }
+            }
+        }
+        return;
+    }
     let m = parse(CANONICAL).expect("valid machine");
     let kind = std::env::var("SWARM_BENCH_MISSION")
         .ok()

@@ -33,5 +33,8 @@ pub use model::{
 pub use physics::drive;
 pub use reward::RewardDetector;
 pub use sensors::{light_angle_factor, light_response, proximity_response, Packet, SensorReadings};
-pub use swarm::{record, replay, run, Faults, Mode, Recording, RunConfig, RunError, RunOutcome};
-pub use world::{Pose, SimError, World};
+pub use swarm::{
+    record, replay, run, run_score, senses_read_by, Faults, Mode, Recording, RunConfig, RunError,
+    RunOutcome,
+};
+pub use world::{Pose, Senses, SimError, World};

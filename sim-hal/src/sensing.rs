@@ -23,9 +23,21 @@ fn every_wall(count: usize) -> u64 {
 impl World {
     pub(crate) fn sense_robot(&mut self, robot: usize, out: &mut SensorReadings) {
         self.sense_proximity(robot, &mut out.proximity);
-        self.sense_light(robot, &mut out.light);
-        self.sense_ground(robot, &mut out.ground);
-        self.sense_packets(robot, &mut out.packets);
+        if self.senses.light {
+            self.sense_light(robot, &mut out.light);
+        } else {
+            out.light = [0.0; PROXIMITY_SENSORS];
+        }
+        if self.senses.ground {
+            self.sense_ground(robot, &mut out.ground);
+        } else {
+            out.ground = [0.0; 3];
+        }
+        if self.senses.packets {
+            self.sense_packets(robot, &mut out.packets);
+        } else {
+            out.packets.clear();
+        }
     }
 
     /// [`World::sense_robot`] for every robot. Each sensor draws its noise from its own stream in
@@ -35,12 +47,25 @@ impl World {
         for (robot, readings) in out.iter_mut().enumerate() {
             self.sense_proximity(robot, &mut readings.proximity);
         }
-        self.sense_light_all(out);
-        for (robot, readings) in out.iter_mut().enumerate() {
-            self.sense_ground(robot, &mut readings.ground);
+        if self.senses.light {
+            self.sense_light_all(out);
+        } else {
+            out.iter_mut()
+                .for_each(|r| r.light = [0.0; PROXIMITY_SENSORS]);
         }
         for (robot, readings) in out.iter_mut().enumerate() {
-            self.sense_packets(robot, &mut readings.packets);
+            if self.senses.ground {
+                self.sense_ground(robot, &mut readings.ground);
+            } else {
+                readings.ground = [0.0; 3];
+            }
+        }
+        for (robot, readings) in out.iter_mut().enumerate() {
+            if self.senses.packets {
+                self.sense_packets(robot, &mut readings.packets);
+            } else {
+                readings.packets.clear();
+            }
         }
     }
 

@@ -25,14 +25,14 @@ use pfsm_shared::robot::GROUND_SENSORS;
 use pfsm_shared::trace::{
     encode_mission, encode_run, EncodeError, MissionRecord, RunRecord, TraceWriter, MAX_FRAME,
 };
-use pfsm_shared::Machine;
+use pfsm_shared::{Behaviour, Condition, Machine};
 
 use crate::devices::{
     Bus, BusFaults, BusStats, DirectGround, DirectRab, Message, SimI2c, SimInfrared, SimWheels,
 };
 use crate::mission::Mission;
 use crate::sensors::SensorReadings;
-use crate::world::{SimError, World};
+use crate::world::{Senses, SimError, World};
 
 /// How the controller reaches the simulated hardware.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -207,12 +207,18 @@ pub fn fault_seed(seed: u64, robot: u16) -> u64 {
 pub struct TraceEncoder {
     pub writer: TraceWriter,
     pub wrote: Rc<Cell<bool>>,
+    /// False when only the score is wanted ([`run_score`]): step records are not encoded (the
+    /// header, faults and end still are, so a machine the format cannot carry is refused alike).
+    pub steps: bool,
 }
 
 impl FrameEncoder for TraceEncoder {
     type Error = EncodeError;
 
     fn encode(&mut self, record: Entry<'_>, out: &mut [u8]) -> Result<usize, EncodeError> {
+        if !self.steps && matches!(record, Entry::Step(_)) {
+            return Ok(0);
+        }
         let n = self.writer.encode(record, out)?;
         if n > 0 {
             self.wrote.set(true);
@@ -310,7 +316,68 @@ pub fn run(
 ) -> Result<RunOutcome, RunError> {
     validate(config)?;
     let world = World::new(config.mission.clone(), seed)?;
-    with_devices(machine, config, run, seed, world)
+    with_devices(machine, config, (run, seed, Traces::Kept), world)
+}
+
+/// The score of [`run`]`(machine, config, run, seed)` alone: the same run, without encoding the
+/// robots' step records nobody will read (a design's evaluations without dumps, fresh runs that
+/// only count) and, when no faults are injected, without simulating the sensors the machine
+/// never reads ([`senses_read_by`]). The score is the same bit for bit.
+pub fn run_score(
+    machine: &Machine,
+    config: &RunConfig,
+    run: u32,
+    seed: u64,
+) -> Result<f64, RunError> {
+    validate(config)?;
+    let mut world = World::new(config.mission.clone(), seed)?;
+    // With faults, fewer messages would mean fewer bus transactions, each of which may fail.
+    if config.faults.is_none() {
+        world.sense_only(senses_read_by(machine));
+    }
+    with_devices(machine, config, (run, seed, Traces::ScoreOnly), world).map(|o| o.score())
+}
+
+/// The sensors the reachable states of `machine` read to move and to leave their states: light
+/// for phototaxis and anti-phototaxis; packets for attraction, repulsion and the neighbour-count
+/// conditions; the ground for the floor conditions. (The trace logs every observation, so a run
+/// that keeps its trace senses everything.)
+pub fn senses_read_by(machine: &Machine) -> Senses {
+    let reachable = machine.reachable();
+    let mut senses = Senses {
+        light: false,
+        ground: false,
+        packets: false,
+    };
+    for (s, state) in machine.states().iter().enumerate() {
+        if !reachable[s] {
+            continue;
+        }
+        match state.behaviour {
+            Behaviour::Phototaxis | Behaviour::AntiPhototaxis => senses.light = true,
+            Behaviour::Attraction { .. } | Behaviour::Repulsion { .. } => senses.packets = true,
+            Behaviour::Exploration { .. } | Behaviour::Stop => {}
+        }
+        for t in &state.transitions {
+            match t.condition {
+                Condition::BlackFloor { .. }
+                | Condition::GrayFloor { .. }
+                | Condition::WhiteFloor { .. } => senses.ground = true,
+                Condition::NeighborsCount { .. } | Condition::InvertedNeighborsCount { .. } => {
+                    senses.packets = true
+                }
+                Condition::FixedProbability { .. } => {}
+            }
+        }
+    }
+    senses
+}
+
+/// Whether a run's traces are wanted.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Traces {
+    Kept,
+    ScoreOnly,
 }
 
 /// Every robot's sensor readings at every step of a run: what the world showed the controllers.
@@ -338,7 +405,7 @@ pub fn record(
         world,
         recording: Recording::default(),
     };
-    let outcome = with_devices(machine, config, run, seed, &mut recorder)?;
+    let outcome = with_devices(machine, config, (run, seed, Traces::Kept), &mut recorder)?;
     recorder.recording.score = outcome.record.score;
     recorder.recording.deliveries = outcome.robots.iter().map(|r| r.deliveries).collect();
     Ok((outcome, recorder.recording))
@@ -374,7 +441,7 @@ pub fn replay(
         robots,
         next: 0,
     };
-    with_devices(machine, config, run, seed, playback)
+    with_devices(machine, config, (run, seed, Traces::Kept), playback)
 }
 
 /// Checks the faults against the mission and the mode.
@@ -507,8 +574,7 @@ impl Surroundings for Playback<'_> {
 fn with_devices<S: Surroundings>(
     machine: &Machine,
     config: &RunConfig,
-    run: u32,
-    seed: u64,
+    (run, seed, traces): (u32, u64, Traces),
     surroundings: S,
 ) -> Result<RunOutcome, RunError> {
     let robots = surroundings.robots();
@@ -532,7 +598,13 @@ fn with_devices<S: Surroundings>(
                 });
                 boards.push(OnBus(bus));
             }
-            simulate(machine, surroundings, (run, seed, mission), boards, devices)
+            simulate(
+                machine,
+                surroundings,
+                (run, seed, mission, traces),
+                boards,
+                devices,
+            )
         }
         Mode::Direct => {
             let devices = (0..robots)
@@ -544,7 +616,13 @@ fn with_devices<S: Surroundings>(
                 })
                 .collect();
             let boards = (0..robots).map(|_| Direct).collect();
-            simulate(machine, surroundings, (run, seed, mission), boards, devices)
+            simulate(
+                machine,
+                surroundings,
+                (run, seed, mission, traces),
+                boards,
+                devices,
+            )
         }
     }
 }
@@ -560,7 +638,7 @@ fn encode_error<T>(robot: u16, result: Result<T, LogError<EncodeError>>) -> Resu
 fn simulate<B: Boards, S: Surroundings>(
     machine: &Machine,
     mut world: S,
-    (run, seed, mission): (u32, u64, MissionRecord),
+    (run, seed, mission, traces): (u32, u64, MissionRecord, Traces),
     mut boards: Vec<B>,
     mut devices: Vec<SimRobot<B>>,
 ) -> Result<RunOutcome, RunError> {
@@ -581,6 +659,7 @@ fn simulate<B: Boards, S: Surroundings>(
             TraceEncoder {
                 writer,
                 wrote: wrote.clone(),
+                steps: traces == Traces::Kept,
             },
         );
         let controller = Controller::new(machine.clone(), id, robot_seed(seed, id));

@@ -161,7 +161,33 @@ pub struct World {
     objective: u64,
     score: f64,
     steps_done: u32,
+    /// The sensors simulated ([`World::sense_only`]).
+    pub(crate) senses: Senses,
     pub(crate) scratch: Scratch,
+}
+
+/// Which sensors a world simulates besides the proximity ring (all, unless told otherwise). Each
+/// sensor draws its noise from its own stream, so leaving one out changes no other reading; the
+/// readings of one left out are zeros (no light, a black floor, no packets).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Senses {
+    pub light: bool,
+    pub ground: bool,
+    pub packets: bool,
+}
+
+impl Senses {
+    pub const ALL: Senses = Senses {
+        light: true,
+        ground: true,
+        packets: true,
+    };
+}
+
+impl Default for Senses {
+    fn default() -> Self {
+        Senses::ALL
+    }
 }
 
 /// Buffers reused between steps so a step does not allocate.
@@ -266,6 +292,7 @@ impl World {
             objective: 0,
             score: 0.0,
             steps_done: 0,
+            senses: Senses::ALL,
             scratch: Scratch::default(),
             mission,
         };
@@ -402,6 +429,12 @@ impl World {
             position: self.pos[robot],
             heading: self.heading[robot],
         })
+    }
+
+    /// Simulates only `senses` from now on: for runs whose controllers read nothing else (see
+    /// [`Senses`]).
+    pub fn sense_only(&mut self, senses: Senses) {
+        self.senses = senses;
     }
 
     /// Readings of every robot, in id order (same numbers as calling [`World::sense`] for each).

@@ -4,7 +4,10 @@
 use pfsm_shared::trace::{decode_all, Device, FaultKind, MissionKind, Record};
 use pfsm_shared::{parse, Machine};
 use sim_hal::devices::BusFaults;
-use sim_hal::{record, replay, run, Faults, Mission, Mode, Recording, RunConfig, RunOutcome};
+use sim_hal::{
+    record, replay, run, run_score, senses_read_by, Faults, Mission, Mode, Recording, RunConfig,
+    RunOutcome, Senses,
+};
 
 const CANONICAL: &str = "--nstates 2 --s0 0 --rwm0 5 --n0 1 --n0x0 0 --c0x0 0 --p0x0 0.54 --s1 2 --n1 1 --n1x0 0 --c1x0 2 --p1x0 0.12";
 /// A machine that uses every device: neighbours, floor and light, attraction and repulsion.
@@ -101,6 +104,68 @@ fn same_seed_same_bytes_other_seed_other_bytes() {
     // The missions are different worlds: the same seed gives other runs.
     assert_ne!(dumps[0], dumps[1]);
     assert_ne!(dumps[1], dumps[2]);
+}
+
+#[test]
+fn a_run_scored_alone_scores_as_the_whole_run() {
+    // Exploration and stop on fixed chances: no light, floor or packets read.
+    let blind = "--nstates 2 --s0 0 --rwm0 5 --n0 1 --n0x0 0 --c0x0 5 --p0x0 0.1 --s1 1 --n1 1 --n1x0 0 --c1x0 5 --p1x0 0.2";
+    // Attraction left on a neighbour count: packets only.
+    let social = "--nstates 2 --s0 4 --att0 3.2 --n0 1 --n0x0 0 --c0x0 4 --p0x0 3 --w0x0 2.5 --s1 0 --rwm1 20 --n1 1 --n1x0 0 --c1x0 5 --p1x0 0.05";
+    let no = false;
+    assert_eq!(
+        senses_read_by(&machine(blind)),
+        Senses {
+            light: no,
+            ground: no,
+            packets: no
+        }
+    );
+    assert_eq!(
+        senses_read_by(&machine(social)),
+        Senses {
+            light: no,
+            ground: no,
+            packets: true
+        }
+    );
+    assert_eq!(
+        senses_read_by(&machine(CANONICAL)),
+        Senses {
+            light: true,
+            ground: true,
+            packets: no
+        }
+    );
+    assert_eq!(senses_read_by(&machine(BUSY)), Senses::ALL);
+    for kind in MissionKind::ALL {
+        for (text, mode) in [
+            (CANONICAL, Mode::Firmware),
+            (BUSY, Mode::Direct),
+            (blind, Mode::Firmware),
+            (social, Mode::Direct),
+        ] {
+            let m = machine(text);
+            let c = config_of(kind, mode, Faults::default());
+            for seed in [1, 2] {
+                let whole = run(&m, &c, 3, seed).unwrap();
+                assert_eq!(
+                    run_score(&m, &c, 3, seed).unwrap(),
+                    whole.score(),
+                    "{kind}, {mode:?}, seed {seed}"
+                );
+            }
+        }
+    }
+    // Refused alike.
+    let absent = Faults {
+        absent_ground: vec![1],
+        ..Faults::default()
+    };
+    assert_eq!(
+        run_score(&machine(CANONICAL), &config(Mode::Direct, absent), 0, 1),
+        Err(sim_hal::RunError::FaultsNeedFirmwareMode)
+    );
 }
 
 #[test]

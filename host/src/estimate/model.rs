@@ -23,7 +23,7 @@
 use std::fmt;
 
 use pfsm_shared::trace::Step;
-use pfsm_shared::{Condition, Ground, Machine, Observation, TransitionDistribution, MAX_STATES};
+use pfsm_shared::{Condition, Ground, Machine, Observation, TransitionDistribution};
 use sim_hal::RewardDetector;
 
 use super::target::Target;
@@ -519,18 +519,7 @@ impl Plan {
 
 /// States reachable from state 0 through the machine's transitions.
 fn reachable(machine: &Machine) -> Vec<usize> {
-    let mut seen = [false; MAX_STATES];
-    let mut stack = vec![0usize];
-    seen[0] = true;
-    while let Some(s) = stack.pop() {
-        for t in &machine.states()[s].transitions {
-            let d = t.destination as usize;
-            if !seen[d] {
-                seen[d] = true;
-                stack.push(d);
-            }
-        }
-    }
+    let seen = machine.reachable();
     (0..machine.len()).filter(|&s| seen[s]).collect()
 }
 
