@@ -1,5 +1,6 @@
 //! Design quality and speed: `pfsm design`'s iterated F-Race on the foraging mission (20 robots,
-//! 120 s, firmware in the loop), its best elite measured on fresh runs.
+//! 120 s, controllers on the simulated boards directly, as `pfsm design` runs them), its best
+//! elite measured on fresh runs.
 //!
 //! For every chosen budget and seed: one design (no dumps), then its best elite and the canonical
 //! two-state machine on `--fresh` runs seeded 1,000,000, 1,000,001, … (seeds the design's 64-bit
@@ -32,7 +33,7 @@ use pfsm_host::design::{
 use pfsm_shared::Machine;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use sim_hal::{Mission, RunConfig};
+use sim_hal::{Mission, Mode, RunConfig};
 
 /// The hand-made machine designs are compared with.
 const CANONICAL: &str = "--nstates 2 --s0 0 --rwm0 5 --n0 1 --n0x0 0 --c0x0 0 --p0x0 0.54 \
@@ -481,7 +482,11 @@ fn main() {
         children(&o, &space, parent);
         return;
     }
-    let simulator = Simulator::new(RunConfig::new(Mission::foraging()));
+    // As `pfsm design` runs by default: the same scores as firmware in the loop, sooner.
+    let simulator = Simulator::new(RunConfig {
+        mode: Mode::Direct,
+        ..RunConfig::new(Mission::foraging())
+    });
     match o.throughput {
         Some(seconds) => throughput(&o, &space, &simulator, seconds),
         None => run_designs(&o, &space, &simulator),

@@ -125,7 +125,7 @@ fn design_writes_its_result_and_dumps() {
     assert_eq!(code, 0, "{stderr}");
     assert!(stdout.contains("final elites, best first"), "{stdout}");
     assert!(stdout.contains(listed[0]), "{stdout}");
-    assert!(stdout.contains("(no dumps)"), "{stdout}");
+    assert!(stdout.contains("(no dumps; "), "{stdout}");
     // Progress on stderr (not a terminal): a line per iteration with the time left.
     assert!(
         stderr
@@ -156,6 +156,11 @@ fn design_writes_its_result_and_dumps() {
     assert_eq!(code, 0, "{stderr}");
     let other: serde_json::Value = serde_json::from_str(&stdout).unwrap();
     assert!(other.get("mutation").is_none(), "{other}");
+    // Without dumps, runs that execute as one already made on the same seed are not made again
+    // (and the design without dumps above decided as the one with dumps, which made every run).
+    let reused = other["reused_runs"].as_u64().unwrap();
+    assert!(reused > 0 && reused < 1350, "{reused}");
+    assert_eq!(doc["reused_runs"], 0);
     assert_ne!(
         std::fs::read(dir.join("candidates.csv")).unwrap(),
         std::fs::read(irace.join("candidates.csv")).unwrap()

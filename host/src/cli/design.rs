@@ -48,8 +48,10 @@ pub struct DesignArgs {
     /// Run length: seconds (`120`, `120s`, `12.5s`) or control steps (`1200steps`), 10 steps/s.
     #[arg(long, default_value = "120s")]
     pub length: String,
-    /// How the controller reaches the devices.
-    #[arg(long, value_enum, default_value_t = ModeArg::Firmware)]
+    /// How the controller reaches the devices. The design defaults to `direct`: without faults
+    /// both modes make the same runs (the same traces and scores), and direct is about 10%
+    /// faster; `firmware` runs the drivers over the simulated bus as well.
+    #[arg(long, value_enum, default_value_t = ModeArg::Direct)]
     pub mode: ModeArg,
     /// How later candidates are sampled around the elites: `mutants` (the default) keep each of
     /// their parent's values with probability 1 − `--mutation-rate` and draw the others from
@@ -188,18 +190,25 @@ pub fn run(args: DesignArgs) -> Result<i32> {
     };
     output::write(&args.out, &result, &info)?;
     let dump_bytes = simulator.dump_bytes();
+    let reused_runs = simulator.reused_runs();
 
     if args.json {
         let doc = DesignReport {
             summary: output::summary(&result, &info),
             dump_bytes,
+            reused_runs,
             iterations_log: output::iteration_log(&result),
             out: &args.out,
             wall_seconds: seconds,
         };
         println!("{}", serde_json::to_string_pretty(&doc)?);
     } else {
-        print!("{}", report(&result, &info, seconds, dump_bytes, &args));
+        let files = Files {
+            dump_bytes,
+            reused_runs,
+            out: &args.out,
+        };
+        print!("{}", report(&result, &info, seconds, &files));
     }
     Ok(0)
 }
@@ -211,6 +220,9 @@ struct DesignReport<'a> {
     summary: output::DesignSummary,
     /// Bytes of run dumps written (0 with `--no-dumps`).
     dump_bytes: u64,
+    /// With `--no-dumps`: evaluations whose machine executes as one already run on that seed,
+    /// answered with that run's score instead of simulating again.
+    reused_runs: u64,
     /// `iterations.jsonl`'s lines.
     iterations_log: Vec<output::IterationEntry>,
     out: &'a std::path::Path,
@@ -227,14 +239,16 @@ fn stop_reason(stop: DesignStop) -> &'static str {
     }
 }
 
-/// The human report: the iterations with their elites, the final elites, the files.
-fn report(
-    result: &DesignResult,
-    info: &DesignInfo<'_>,
-    seconds: f64,
+/// What the design left on disk, and the runs it did not need to make.
+struct Files<'a> {
     dump_bytes: u64,
-    args: &DesignArgs,
-) -> String {
+    reused_runs: u64,
+    out: &'a std::path::Path,
+}
+
+/// The human report: the iterations with their elites, the final elites, the files.
+fn report(result: &DesignResult, info: &DesignInfo<'_>, seconds: f64, files: &Files<'_>) -> String {
+    let dump_bytes = files.dump_bytes;
     let mut s = String::new();
     let m = &info.config.mission;
     let _ = writeln!(
@@ -304,9 +318,12 @@ fn report(
                 dump_bytes as f64 / 1e3 / result.evaluations.len().max(1) as f64
             )
         } else {
-            " (no dumps)".to_string()
+            format!(
+                " (no dumps; {} of them answered by an identical run)",
+                files.reused_runs
+            )
         },
-        args.out.display()
+        files.out.display()
     );
     s
 }
