@@ -49,7 +49,7 @@ pub struct DesignArgs {
     #[arg(long, default_value = "120s")]
     pub length: String,
     /// How the controller reaches the devices. The design defaults to `direct`: without faults
-    /// both modes make the same runs (the same traces and scores), and direct is about 10%
+    /// both modes make the same runs (the same traces and scores), and direct is 5–10%
     /// faster; `firmware` runs the drivers over the simulated bus as well.
     #[arg(long, value_enum, default_value_t = ModeArg::Direct)]
     pub mode: ModeArg,
