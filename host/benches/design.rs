@@ -50,6 +50,8 @@ struct Options {
     summarise: Vec<PathBuf>,
     /// irace `firstTest` (and so μ) of the designs; `None`: irace's default.
     first_test: Option<usize>,
+    /// irace `nbIterations` of the designs; `None`: irace's default.
+    iterations: Option<usize>,
     /// `--ranking shared`: races order survivors over their shared instances (not irace).
     ranking: Ranking,
     /// `--mutation RATE`: later candidates are mutants of their parents (not irace).
@@ -68,7 +70,7 @@ fn usage(message: &str) -> ! {
     eprintln!(
         "error: {message}\nusage: design [--budgets 3000,10000] [--seeds 1-10|1,4,7] [--fresh 30] \
          [--jobs N] [--out FILE.jsonl] [--throughput SECONDS] [--summarise FILE...] \
-         [--first-test N] [--ranking irace|shared] [--mutation RATE] [--children MACHINE [--iteration 2] [--new 47] [--count 5000]]"
+         [--first-test N] [--iterations N] [--ranking irace|shared] [--mutation RATE] [--children MACHINE [--iteration 2] [--new 47] [--count 5000]]"
     );
     std::process::exit(2)
 }
@@ -102,6 +104,7 @@ fn options() -> Options {
         throughput: None,
         summarise: Vec::new(),
         first_test: None,
+        iterations: None,
         ranking: Ranking::Irace,
         mutation: None,
         children: None,
@@ -135,6 +138,7 @@ fn options() -> Options {
                 }
             }
             "--first-test" => o.first_test = numbers(&value()).first().map(|&n| n as usize),
+            "--iterations" => o.iterations = numbers(&value()).first().map(|&n| n as usize),
             "--children" => o.children = Some(value()),
             "--mutation" => {
                 let v = value();
@@ -161,8 +165,8 @@ fn options() -> Options {
     if o.budgets.is_empty() || o.seeds.is_empty() {
         usage("no budget or no seed chosen");
     }
-    if o.first_test == Some(0) || o.iteration < 2 || o.new == 0 {
-        usage("--first-test and --new must be positive, --iteration at least 2");
+    if o.first_test == Some(0) || o.iterations == Some(0) || o.iteration < 2 || o.new == 0 {
+        usage("--first-test, --iterations and --new must be positive, --iteration at least 2");
     }
     o
 }
@@ -235,6 +239,7 @@ fn run_designs(o: &Options, space: &Space, simulator: &Simulator) {
         for &seed in &o.seeds {
             let mut settings = DesignSettings::new(budget, seed);
             settings.jobs = o.jobs;
+            settings.iterations = o.iterations.or(settings.iterations);
             if let Some(t) = o.first_test {
                 settings.first_test = t;
             }
@@ -299,6 +304,9 @@ fn variant(o: &Options) -> String {
     let mut parts = Vec::new();
     if let Some(t) = o.first_test {
         parts.push(format!("first-test {t}"));
+    }
+    if let Some(n) = o.iterations {
+        parts.push(format!("iterations {n}"));
     }
     if o.ranking == Ranking::Shared {
         parts.push("ranking shared".to_string());
