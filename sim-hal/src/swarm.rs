@@ -578,7 +578,7 @@ fn with_devices<S: Surroundings>(
     surroundings: S,
 ) -> Result<RunOutcome, RunError> {
     let robots = surroundings.robots();
-    let mission = config.mission.record();
+    let at = (run, seed, config.mission.record(), traces);
     match config.mode {
         Mode::Firmware => {
             let mut boards = Vec::with_capacity(robots);
@@ -598,13 +598,7 @@ fn with_devices<S: Surroundings>(
                 });
                 boards.push(OnBus(bus));
             }
-            simulate(
-                machine,
-                surroundings,
-                (run, seed, mission, traces),
-                boards,
-                devices,
-            )
+            simulate(machine, surroundings, at, boards, devices)
         }
         Mode::Direct => {
             let devices = (0..robots)
@@ -616,13 +610,7 @@ fn with_devices<S: Surroundings>(
                 })
                 .collect();
             let boards = (0..robots).map(|_| Direct).collect();
-            simulate(
-                machine,
-                surroundings,
-                (run, seed, mission, traces),
-                boards,
-                devices,
-            )
+            simulate(machine, surroundings, at, boards, devices)
         }
     }
 }

@@ -109,21 +109,18 @@ fn execution(machine: &Machine) -> Vec<u64> {
         };
         key.extend([s as u64, state.behaviour.id() as u64, executed]);
         for t in &state.transitions {
-            let (p, w) = match t.condition {
-                Condition::BlackFloor { beta }
-                | Condition::GrayFloor { beta }
-                | Condition::WhiteFloor { beta }
-                | Condition::FixedProbability { beta } => (beta, 0.0),
-                Condition::NeighborsCount { xi, eta }
-                | Condition::InvertedNeighborsCount { xi, eta } => {
-                    (Condition::effective_xi(xi), eta)
-                }
+            // ξ is executed truncated; β and η as written.
+            let (written, _) = t.condition.p();
+            let w = t.condition.w().map(|(eta, _)| eta);
+            let p = match w {
+                Some(_) => Condition::effective_xi(written),
+                None => written,
             };
             key.extend([
                 t.destination as u64,
                 t.condition.id() as u64,
                 p.to_bits(),
-                w.to_bits(),
+                w.unwrap_or(0.0).to_bits(),
             ]);
         }
         key.push(u64::MAX);
