@@ -53,19 +53,20 @@ impl World {
             out.iter_mut()
                 .for_each(|r| r.light = [0.0; PROXIMITY_SENSORS]);
         }
-        for (robot, readings) in out.iter_mut().enumerate() {
-            if self.senses.ground {
+        // Each sensor is asked once per step whether it is simulated, not once per robot.
+        if self.senses.ground {
+            for (robot, readings) in out.iter_mut().enumerate() {
                 self.sense_ground(robot, &mut readings.ground);
-            } else {
-                readings.ground = [0.0; 3];
             }
+        } else {
+            out.iter_mut().for_each(|r| r.ground = [0.0; 3]);
         }
-        for (robot, readings) in out.iter_mut().enumerate() {
-            if self.senses.packets {
+        if self.senses.packets {
+            for (robot, readings) in out.iter_mut().enumerate() {
                 self.sense_packets(robot, &mut readings.packets);
-            } else {
-                readings.packets.clear();
             }
+        } else {
+            out.iter_mut().for_each(|r| r.packets.clear());
         }
     }
 

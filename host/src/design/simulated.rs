@@ -78,7 +78,8 @@ pub struct Simulator {
     known: Arc<Mutex<KnownScores>>,
 }
 
-/// Scores already simulated, by what the robots executed and the run's seed.
+/// Scores already simulated, by what the robots executed and the run's seed. Executions are
+/// numbered so that a score's key is 12 bytes, not a copy of the execution per run.
 #[derive(Debug, Default)]
 struct KnownScores {
     /// Each distinct execution ([`execution`]) met so far, numbered in order of meeting.
