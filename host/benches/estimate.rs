@@ -11,7 +11,8 @@
 //! physics behind them.
 //!
 //! Run with `cargo bench -p pfsm-host --bench estimate` (`-- --no-bootstrap` for the point
-//! estimates alone).
+//! estimates alone; `-- --once` times each part once, for instruction counts under
+//! `valgrind --tool=cachegrind`, which this VM's drifting speed makes the steadier comparison).
 
 #[path = "../tests/estimate_common/mod.rs"]
 mod common;
@@ -93,8 +94,14 @@ fn targets(machine: &Machine) -> Vec<Target> {
         .collect()
 }
 
-/// Best of `rounds` timings of `f`.
+/// Best of `rounds` timings of `f` (one with `-- --once`, to count instructions under
+/// cachegrind rather than time).
 fn best(rounds: usize, mut f: impl FnMut()) -> Duration {
+    let rounds = if std::env::args().any(|a| a == "--once") {
+        rounds.min(1)
+    } else {
+        rounds
+    };
     (0..rounds)
         .map(|_| {
             let start = Instant::now();

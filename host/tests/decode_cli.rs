@@ -245,3 +245,36 @@ fn decode_reports_damage_and_keeps_the_undamaged_frames() {
     assert_eq!(code, 2);
     assert!(err.contains("cannot read dump"), "{err}");
 }
+
+/// A reader that stops early (`pfsm decode dump | head -1`) ends the decode quietly, in both
+/// text formats, instead of an error or a panic.
+#[test]
+fn a_reader_that_stops_early_is_not_an_error() {
+    use std::io::{BufRead, BufReader};
+    use std::process::{Command, Stdio};
+
+    let dir = scratch("closed-pipe");
+    let dump = write(&dir, "robot.bin", &robot_dump(0, 0, 20_000));
+    for args in [
+        vec!["decode", dump.as_str()],
+        vec!["decode", dump.as_str(), "--format", "csv"],
+    ] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_pfsm"))
+            .args(&args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let mut first = String::new();
+        BufReader::new(child.stdout.take().unwrap())
+            .read_line(&mut first)
+            .unwrap();
+        assert!(!first.is_empty(), "{args:?}");
+        // The reader is dropped here: later writes meet a closed pipe.
+        let out = child.wait_with_output().unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(0), "{args:?}: {stderr}");
+        assert!(!stderr.contains("panicked"), "{stderr}");
+        assert!(!stderr.contains("error"), "{stderr}");
+    }
+}

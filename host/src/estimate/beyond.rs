@@ -94,8 +94,8 @@ fn initial_values(
 ) -> Vec<f64> {
     let d = &evidence.decisions;
     let mut per_run = vec![0.0; d.runs];
-    for e in &d.episodes {
-        let Some(step) = d.steps.get(e.start) else {
+    for (i, e) in d.episodes.iter().enumerate() {
+        let Some(step) = d.first_step(i) else {
             continue;
         };
         let o = model.resolution.index(step.observation);

@@ -14,14 +14,17 @@
 //! some step, CWPDIS and WDR have nothing to normalise: those steps add nothing (for CWPDIS
 //! that truncates the estimate — it is biased low there — and WDR keeps the model's value).
 //!
+//! An episode shorter than the longest (a robot excluded part-way) earns nothing after its end
+//! and keeps its last weight in the normalisers, as if absorbed.
+//!
 //! Weights are products over 1,200 steps: they are kept relative to the largest weight at each
 //! step, e^(ln w_t − m_t), so nothing under- or overflows; the per-step scales e^{m_t} come back
 //! only where an estimate is not normalised (PDIS, DR), and an overflow there makes the
 //! estimate undefined rather than infinite.
 
-use pfsm_shared::{Action, Machine, Observation, TransitionDistribution};
+use pfsm_shared::{Action, Machine, Observation, TransitionDistribution, MAX_TRANSITIONS};
 
-use super::model::{Distributions, ObservationModel, Plan, Values};
+use super::model::{slot, ObservationModel, Plan, Values, ValuesAt};
 use super::target::Target;
 
 /// One logged step, as the per-decision estimators need it.
@@ -40,24 +43,102 @@ pub struct DecisionStep {
     pub action: u8,
 }
 
-/// The steps of every episode, with their rewards.
+/// The steps of every episode, with their rewards, in step order.
+///
+/// Step t of every episode still running at t sits at `steps[offsets[t]..offsets[t + 1]]`, in
+/// episode order, and the episodes are ordered longest first, so the i-th of them is episode i.
+/// The estimators go through the steps in this order: all robots at one step read the model's
+/// values at the same few steps to go, which then sit together in cache.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct DecisionData {
     pub steps: Vec<DecisionStep>,
-    /// Per episode: range into `steps`, its run's index, its rewards (step, amount).
+    /// Where each step t begins in `steps` (t = 0..=horizon).
+    pub offsets: Vec<usize>,
+    /// Longest first; per episode its length and its run's index.
     pub episodes: Vec<DecisionEpisode>,
+    /// Every reward event: (index into `steps`, amount), by index.
+    pub rewards: Vec<(u32, f64)>,
     /// Number of runs (episodes refer to them by index).
     pub runs: usize,
     /// The longest episode.
     pub horizon: usize,
 }
 
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DecisionEpisode {
-    pub start: usize,
     pub len: usize,
     pub run: usize,
-    pub rewards: Vec<(u32, f64)>,
+}
+
+/// One episode's steps in time order, with its rewards (step, amount), as [`DecisionData::new`]
+/// takes them.
+pub struct EpisodeSteps<'a> {
+    pub run: usize,
+    pub steps: &'a [DecisionStep],
+    pub rewards: &'a [(u32, f64)],
+}
+
+impl DecisionData {
+    /// The data of `episodes` (any order), `runs` runs.
+    pub fn new(runs: usize, mut episodes: Vec<EpisodeSteps<'_>>) -> DecisionData {
+        // Longest first; a stable sort keeps the data set's order among equals.
+        episodes.sort_by_key(|e| std::cmp::Reverse(e.steps.len()));
+        let horizon = episodes.first().map_or(0, |e| e.steps.len());
+        let total: usize = episodes.iter().map(|e| e.steps.len()).sum();
+        let mut steps = Vec::with_capacity(total);
+        let mut offsets = Vec::with_capacity(horizon + 1);
+        let mut running = episodes.len();
+        for t in 0..horizon {
+            while running > 0 && episodes[running - 1].steps.len() <= t {
+                running -= 1;
+            }
+            offsets.push(steps.len());
+            steps.extend(episodes[..running].iter().map(|e| e.steps[t]));
+        }
+        offsets.push(steps.len());
+        let mut rewards: Vec<(u32, f64)> = episodes
+            .iter()
+            .enumerate()
+            .flat_map(|(i, e)| {
+                let offsets = &offsets;
+                e.rewards
+                    .iter()
+                    .filter(move |&&(t, _)| (t as usize) < e.steps.len())
+                    .map(move |&(t, r)| ((offsets[t as usize] + i) as u32, r))
+            })
+            .collect();
+        rewards.sort_by_key(|&(at, _)| at);
+        DecisionData {
+            steps,
+            offsets,
+            episodes: episodes
+                .iter()
+                .map(|e| DecisionEpisode {
+                    len: e.steps.len(),
+                    run: e.run,
+                })
+                .collect(),
+            rewards,
+            runs,
+            horizon,
+        }
+    }
+
+    /// The steps at time t of the episodes still running then (the i-th is episode i's).
+    #[inline]
+    pub fn at(&self, t: usize) -> &[DecisionStep] {
+        &self.steps[self.offsets[t]..self.offsets[t + 1]]
+    }
+
+    /// Episode `i`'s first step.
+    pub fn first_step(&self, i: usize) -> Option<&DecisionStep> {
+        self.at_checked(0).and_then(|s| s.get(i))
+    }
+
+    fn at_checked(&self, t: usize) -> Option<&[DecisionStep]> {
+        let (a, b) = (*self.offsets.get(t)?, *self.offsets.get(t + 1)?);
+        self.steps.get(a..b)
+    }
 }
 
 /// Per run and step, the sums the estimators are made of (relative to the step's scale).
@@ -67,13 +148,21 @@ pub struct DecisionSums {
     horizon: usize,
     /// m_{t−1} for t = 0..=horizon (m_{−1} = 0); −∞ where no episode has weight.
     scale: Vec<f64>,
-    /// [run][t]: Σ w_{t−1}(e_t + V(x_t)), Σ w_t Q(x_t, a_t), Σ w_t, Σ w_{t−1} e_t.
-    a: Vec<f64>,
-    b: Vec<f64>,
-    s: Vec<f64>,
-    p: Vec<f64>,
+    /// e^{scale} (0 where −∞).
+    exp_scale: Vec<f64>,
+    /// [t][run]: Σ w_{t−1}(e_t + V(x_t)), Σ w_t Q(x_t, a_t), Σ w_t, Σ w_{t−1} e_t.
+    cells: Vec<Cell>,
     /// Episodes per run.
     episodes: Vec<f64>,
+}
+
+/// The sums of one run at one step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct Cell {
+    a: f64,
+    b: f64,
+    s: f64,
+    p: f64,
 }
 
 /// What the model contributes to the doubly robust estimators: values for the target, or none
@@ -105,14 +194,15 @@ impl DecisionData {
         control: Option<&ControlVariates<'_>>,
     ) -> DecisionSums {
         let horizon = self.horizon;
+        let runs = self.runs;
         // First pass: the largest log weight at every step.
         let mut max = vec![f64::NEG_INFINITY; horizon];
-        for e in &self.episodes {
-            let mut lw = 0.0;
-            for (t, step) in self.steps[e.start..e.start + e.len].iter().enumerate() {
-                lw += ratio[step.key as usize];
-                if lw > max[t] {
-                    max[t] = lw;
+        let mut lw = vec![0.0; self.episodes.len()];
+        for (t, m) in max.iter_mut().enumerate() {
+            for (lw, step) in lw.iter_mut().zip(self.at(t)) {
+                *lw += ratio[step.key as usize];
+                if *lw > *m {
+                    *m = *lw;
                 }
             }
         }
@@ -131,202 +221,282 @@ impl DecisionData {
             .collect();
         let linear: Vec<f64> = ratio.iter().map(|r| r.exp()).collect();
 
-        let size = self.runs * horizon;
-        let (mut a, mut b, mut s, mut p) = (
-            vec![0.0; size],
-            vec![0.0; size],
-            vec![0.0; size],
-            vec![0.0; size],
-        );
-        let mut episodes = vec![0.0; self.runs];
-        // Target state and the destination of each logged action, per behaviour state.
-        let machine = &target.machine;
-        let target_state: Vec<Option<usize>> = (0..8u8)
-            .map(|st| target.state_of(st).map(usize::from))
-            .collect();
-        let mut distributions = control.map(|_| Distributions::new(machine));
-        // Only where a step needs one Q (no condition reads the neighbour count): with the
-        // neighbour count lumped, each step asks for every action's Q and the table is larger
-        // than the steps it would save (measured: 14 → 16.5 ms on the bench's 4-state data).
-        let mut memo = control
-            .filter(|c| !c.model.resolution.reads_neighbours)
-            .map(|c| ActionValues::new(horizon, c.plan.len(), machine.len()));
-        // Beyond where the induction settled, Q is affine in τ: one (A, B) per (x, destination).
-        let mut settled = control
-            .filter(|c| c.values.settled_after() + 1 < horizon)
-            .map(|c| SettledValues::new(c.values.settled_after(), c.plan.len(), machine.len()));
+        let mut cells = vec![Cell::default(); runs * horizon];
+        let mut episodes = vec![0.0; runs];
         for e in &self.episodes {
             episodes[e.run] += 1.0;
-            let row = e.run * horizon;
-            let steps = &self.steps[e.start..e.start + e.len];
-            let mut rewards = e.rewards.iter().peekable();
-            // w_{t−1} relative to m_{t−1}; w_{−1} = 1 = e^{m_{−1}}.
-            let mut before = 1.0;
-            for (t, step) in steps.iter().enumerate() {
-                let reward = match rewards.peek() {
-                    Some(&&(at, r)) if at as usize == t => {
-                        rewards.next();
-                        r
+        }
+        // How each key's steps read the model, worked out at its first step after t = 0; the
+        // rows of each, where it has them.
+        let mut plans: Vec<Option<StepPlan>> = vec![None; ratio.len()];
+        let mut fast = vec![Rows::UNKNOWN; ratio.len()];
+        // w_{t−1} of each episode, relative to m_{t−1}; w_{−1} = 1 = e^{m_{−1}}.
+        let mut before = vec![1.0; self.episodes.len()];
+        let mut rewards = self.rewards.iter().copied().peekable();
+        let mut next_reward = rewards.peek().map_or(usize::MAX, |r| r.0 as usize);
+        for t in 0..horizon {
+            let first = self.offsets[t];
+            let steps = self.at(t);
+            let row = &mut cells[t * runs..(t + 1) * runs];
+            let carry = carry[t];
+            // Episodes of one length share τ, and the longest come first.
+            let mut i = 0;
+            while i < steps.len() {
+                let len = self.episodes[i].len;
+                let end = self.episodes[i..steps.len()]
+                    .iter()
+                    .position(|e| e.len != len)
+                    .map_or(steps.len(), |n| i + n);
+                let tau = len - t;
+                let at = control.and_then(|c| c.values.slice(tau).map(|v| (c, v)));
+                for i in i..end {
+                    let step = &steps[i];
+                    let mut reward = 0.0;
+                    while next_reward == first + i {
+                        reward += rewards.next().map_or(0.0, |r| r.1);
+                        next_reward = rewards.peek().map_or(usize::MAX, |r| r.0 as usize);
                     }
-                    _ => 0.0,
-                };
-                let after = before * linear[step.key as usize] * carry[t];
-                if before > 0.0 || reward != 0.0 {
-                    let mut v = 0.0;
-                    let mut q = 0.0;
-                    if let Some(c) = control {
-                        let tau = e.len - t;
-                        // The target starts in its own initial state whatever the behaviour's
-                        // first state became (a removed initial state has no counterpart).
-                        let j = if t == 0 {
-                            Some(c.plan.initial())
-                        } else {
-                            target_state[step.state as usize]
-                        };
-                        if let Some(j) = j {
-                            let o = c.model.resolution.index(step.observation);
-                            let k = c.plan.context(step.age, step.memory);
-                            let logged = if after > 0.0 {
-                                destination(target, machine, step, j)
+                    let w = before[i];
+                    let after = w * linear[step.key as usize] * carry;
+                    let cell = &mut row[self.episodes[i].run];
+                    if w > 0.0 || reward != 0.0 {
+                        let (mut v, mut q) = (0.0, 0.0);
+                        if let Some(c) = control {
+                            let key = step.key as usize;
+                            if t == 0 {
+                                // The target starts in its own initial state whatever the
+                                // behaviour's first state became (a removed initial state has
+                                // no counterpart).
+                                let initial = Some(c.plan.initial());
+                                let plan = StepPlan::new(target, c, step, initial, true);
+                                (v, q) = plan.values(c, step, tau, after > 0.0);
                             } else {
-                                None
-                            };
-                            let x = (j, o, k);
-                            let xi = c.plan.index(j, false, o, k);
-                            let mut q_of = |to: (usize, bool)| {
-                                if let Some(s) = settled.as_mut().filter(|s| tau > s.after + 1) {
-                                    let (a, b) = s.get(xi, to, || {
-                                        c.model.settled_action_value(c.plan, c.values, x, to)
+                                if fast[key].len == UNKNOWN {
+                                    let j = target.state_of(step.state).map(usize::from);
+                                    let plan = StepPlan::new(target, c, step, j, step.entering);
+                                    fast[key] = plan.rows(c, step).unwrap_or(Rows {
+                                        len: SLOW,
+                                        ..Rows::UNKNOWN
                                     });
-                                    return a + (tau - 1 - s.after) as f64 * b;
+                                    plans[key] = Some(plan);
                                 }
-                                match memo.as_mut() {
-                                    Some(m) => m.get(tau, xi, to, || {
-                                        c.model.action_value(c.plan, c.values, tau, x, to)
-                                    }),
-                                    None => c.model.action_value(c.plan, c.values, tau, x, to),
-                                }
-                            };
-                            if step.entering
-                                || t == 0
-                                || !c.model.resolution.lumps(step.observation)
-                            {
-                                v = c.values.at(tau).get(c.plan.index(
-                                    j,
-                                    step.entering || t == 0,
-                                    o,
-                                    k,
-                                ));
-                                q = logged.map_or(0.0, &mut q_of);
-                            } else {
-                                let d = distributions
-                                    .as_mut()
-                                    .map(|d| *d.get(j, step.observation))
-                                    .unwrap_or(TransitionDistribution::STAY);
-                                (v, q) = ObservationModel::values_at(machine, &d, j, logged, q_of);
+                                let f = &fast[key];
+                                (v, q) = match (&at, &plans[key]) {
+                                    (Some((c, at)), _) if f.len != SLOW => {
+                                        f.values(c, at, step, after > 0.0)
+                                    }
+                                    (_, Some(plan)) => plan.values(c, step, tau, after > 0.0),
+                                    _ => (0.0, 0.0),
+                                };
                             }
-                            v *= c.scale;
-                            q *= c.scale;
                         }
+                        cell.a += w * (reward + v);
+                        cell.p += w * reward;
+                        cell.b += after * q;
                     }
-                    a[row + t] += before * (reward + v);
-                    p[row + t] += before * reward;
-                    b[row + t] += after * q;
+                    cell.s += after;
+                    before[i] = after;
                 }
-                s[row + t] += after;
-                before = after;
+                i = end;
             }
         }
+        let exp_scale = scale
+            .iter()
+            .map(|&m| if m > f64::NEG_INFINITY { m.exp() } else { 0.0 })
+            .collect();
         DecisionSums {
             runs: self.runs,
             horizon,
             scale,
-            a,
-            b,
-            s,
-            p,
+            exp_scale,
+            cells,
             episodes,
         }
     }
 }
 
-/// Q^τ(x, a) computed once per (τ, x, destination): with every episode as long as the run, the
-/// robots of all runs meet the same few (τ, x) at each step.
-struct ActionValues {
-    /// Destination slots: stay, then enter each target state.
-    slots: usize,
+/// How the steps of one key read the model's values under the target: the key fixes the
+/// behaviour state, whether the step enters it, the exact observation (where not entering) and
+/// the action, so the target state, the logged action's destination and the action
+/// distribution are the same at each of its steps.
+#[derive(Clone, Copy, Debug)]
+struct StepPlan {
+    /// The target state (`None`: the behaviour state has none, and no control variate).
+    state: Option<usize>,
+    /// Read V from the state values (entering, or no class lumps observations); else V is
+    /// the mean of Q over `moves` at the exact observation.
+    direct: bool,
+    entering: bool,
+    /// The slot of the logged action's destination (`None`: the target cannot take it).
+    logged: Option<usize>,
+    /// (probability, slot) of each action the target takes at the exact observation.
+    moves: [(f64, usize); MOVES],
     len: usize,
-    /// NaN where not computed yet.
-    values: Vec<f64>,
 }
 
-impl ActionValues {
-    fn new(horizon: usize, len: usize, states: usize) -> Self {
-        let slots = states + 1;
-        ActionValues {
-            slots,
-            len,
-            values: vec![f64::NAN; (horizon + 1) * len * slots],
-        }
-    }
+const MOVES: usize = MAX_TRANSITIONS + 1;
 
-    /// Q for destination `to` at (τ, x), computed by `f` the first time.
+/// A [`StepPlan`] with the model's Q rows of the key's observation class (context 0; the row
+/// of context k is that plus k), where every one is kept: a key that does not enter knows its
+/// class. Small, so that the plans of all keys stay in cache.
+#[derive(Clone, Copy, Debug)]
+struct Rows {
+    /// Moves (0: read V at `x` + k); [`UNKNOWN`] before the key's plan is worked out, [`SLOW`]
+    /// where it has no rows.
+    len: u32,
+    /// x of context 0 (read directly).
+    x: u32,
+    /// The logged action's destination ([`NONE`]: the target cannot take it).
+    logged: u32,
+    rows: [u32; MOVES],
+    p: [f64; MOVES],
+}
+
+const UNKNOWN: u32 = u32::MAX;
+const SLOW: u32 = u32::MAX - 1;
+const NONE: u32 = u32::MAX;
+
+impl Rows {
+    const UNKNOWN: Rows = Rows {
+        len: UNKNOWN,
+        x: 0,
+        logged: NONE,
+        rows: [0; MOVES],
+        p: [0.0; MOVES],
+    };
+
+    /// [`StepPlan::values`] from the values of the step's τ.
     #[inline]
-    fn get(&mut self, tau: usize, x: usize, to: (usize, bool), f: impl FnOnce() -> f64) -> f64 {
-        let i = (tau * self.len + x) * self.slots + slot(to);
-        match self.values.get(i) {
-            Some(v) if !v.is_nan() => *v,
-            Some(_) => {
-                let v = f();
-                self.values[i] = v;
-                v
+    fn values(
+        &self,
+        c: &ControlVariates<'_>,
+        at: &ValuesAt<'_>,
+        step: &DecisionStep,
+        weighted: bool,
+    ) -> (f64, f64) {
+        let k = c.plan.context(step.age, step.memory);
+        let v = if self.len == 0 {
+            at.value(self.x as usize + k)
+        } else {
+            let n = self.len as usize;
+            self.p[..n]
+                .iter()
+                .zip(&self.rows[..n])
+                .map(|(&p, &b)| p * at.action(b as usize + k))
+                .sum()
+        };
+        let q = if weighted && self.logged != NONE {
+            at.action(self.logged as usize + k)
+        } else {
+            0.0
+        };
+        (v * c.scale, q * c.scale)
+    }
+}
+
+impl StepPlan {
+    fn new(
+        target: &Target,
+        c: &ControlVariates<'_>,
+        step: &DecisionStep,
+        state: Option<usize>,
+        entering: bool,
+    ) -> StepPlan {
+        let mut plan = StepPlan {
+            state,
+            direct: entering || !c.model.resolution.lumps(step.observation),
+            entering,
+            logged: None,
+            moves: [(0.0, 0); MOVES],
+            len: 0,
+        };
+        let Some(j) = state else {
+            return plan;
+        };
+        let machine = c.machine;
+        plan.logged = destination(target, machine, step, j).map(slot);
+        if !plan.direct {
+            let d = TransitionDistribution::of_state(&machine.states()[j], step.observation, false);
+            plan.moves[0] = (d.stay, 0);
+            plan.len = 1;
+            for (t, &p) in machine.states()[j].transitions.iter().zip(d.takes()) {
+                if p > 0.0 {
+                    plan.moves[plan.len] = (p, slot((t.destination as usize, true)));
+                    plan.len += 1;
+                }
             }
-            None => f(),
         }
+        plan
     }
-}
 
-/// A destination's slot in the Q tables: stay, then enter each target state.
-#[inline]
-fn slot(to: (usize, bool)) -> usize {
-    if to.1 {
-        1 + to.0
-    } else {
-        0
-    }
-}
-
-/// Q^τ(x, a) = A + (τ − 1 − after)·B beyond the step `after` where the backward induction
-/// settled: (A, B) computed once per (x, destination).
-struct SettledValues {
-    after: usize,
-    slots: usize,
-    /// NaN where not computed yet.
-    values: Vec<(f64, f64)>,
-}
-
-impl SettledValues {
-    fn new(after: usize, len: usize, states: usize) -> Self {
-        let slots = states + 1;
-        SettledValues {
-            after,
-            slots,
-            values: vec![(f64::NAN, f64::NAN); len * slots],
+    /// The plan's Q rows, where the key does not enter its state and every row it reads was
+    /// kept.
+    fn rows(&self, c: &ControlVariates<'_>, step: &DecisionStep) -> Option<Rows> {
+        let j = self.state?;
+        if self.entering || c.values.is_empty_table() {
+            return None;
         }
+        let o = c.model.resolution.index(step.observation);
+        let block = |slot: usize| c.values.action_block(j, o, slot).map(|b| b as u32);
+        let mut rows = Rows {
+            len: self.len as u32,
+            x: c.plan.index(j, false, o, 0) as u32,
+            logged: NONE,
+            rows: [0; MOVES],
+            p: [0.0; MOVES],
+        };
+        if let Some(s) = self.logged {
+            rows.logged = block(s)?;
+        }
+        for (i, &(p, s)) in self.moves[..self.len].iter().enumerate() {
+            rows.rows[i] = block(s)?;
+            rows.p[i] = p;
+        }
+        Some(rows)
     }
 
+    /// V^τ(x_t) and Q^τ(x_t, a_t) at `step` with `tau` steps to go, in reward units (Q = 0
+    /// where the target has no weight left after the step).
     #[inline]
-    fn get(&mut self, x: usize, to: (usize, bool), f: impl FnOnce() -> (f64, f64)) -> (f64, f64) {
-        let i = x * self.slots + slot(to);
-        match self.values.get(i) {
-            Some(v) if !v.0.is_nan() => *v,
-            Some(_) => {
-                let v = f();
-                self.values[i] = v;
-                v
+    fn values(
+        &self,
+        c: &ControlVariates<'_>,
+        step: &DecisionStep,
+        tau: usize,
+        weighted: bool,
+    ) -> (f64, f64) {
+        let Some(j) = self.state else {
+            return (0.0, 0.0);
+        };
+        let k = c.plan.context(step.age, step.memory);
+        let o = c.model.resolution.index(step.observation);
+        let x = (j, o, k);
+        let q_of = |slot: usize| {
+            if tau < 2 {
+                return 0.0;
             }
-            None => f(),
-        }
+            c.values.action(tau, x, slot).unwrap_or_else(|| {
+                let to = if slot == 0 {
+                    (j, false)
+                } else {
+                    (slot - 1, true)
+                };
+                c.model.action_value(c.plan, c.values, tau, x, to)
+            })
+        };
+        let v = if self.direct {
+            c.values.at(tau).get(c.plan.index(j, self.entering, o, k))
+        } else {
+            self.moves[..self.len]
+                .iter()
+                .map(|&(p, s)| p * q_of(s))
+                .sum()
+        };
+        let q = match self.logged {
+            Some(s) if weighted => q_of(s),
+            _ => 0.0,
+        };
+        (v * c.scale, q * c.scale)
     }
 }
 
@@ -370,22 +540,21 @@ impl DecisionSums {
         let mut s_before = n;
         for t in 0..h {
             let (mut a, mut b, mut s, mut p) = (0.0, 0.0, 0.0, 0.0);
+            let row = &self.cells[t * self.runs..(t + 1) * self.runs];
             for &r in runs {
-                let i = r * h + t;
-                a += self.a[i];
-                b += self.b[i];
-                s += self.s[i];
-                p += self.p[i];
+                let c = &row[r];
+                a += c.a;
+                b += c.b;
+                s += c.s;
+                p += c.p;
             }
-            let before = self.scale[t];
-            let after = self.scale[t + 1];
-            if before > f64::NEG_INFINITY {
-                let e = before.exp();
+            if self.scale[t] > f64::NEG_INFINITY {
+                let e = self.exp_scale[t];
                 pdis += e * p;
                 dr += e * a;
             }
-            if after > f64::NEG_INFINITY {
-                dr -= after.exp() * b;
+            if self.scale[t + 1] > f64::NEG_INFINITY {
+                dr -= self.exp_scale[t + 1] * b;
             }
             if s_before > 0.0 {
                 cwpdis += p / s_before;
@@ -407,5 +576,155 @@ impl DecisionSums {
 
     pub fn runs(&self) -> usize {
         self.runs
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use pfsm_shared::Ground;
+
+    fn step(key: u32) -> DecisionStep {
+        DecisionStep {
+            key,
+            state: 0,
+            entering: false,
+            memory: 0,
+            age: 0,
+            observation: Observation {
+                ground: Ground::White,
+                neighbours: 0,
+            },
+            action: 0,
+        }
+    }
+
+    /// An episode: its run, its steps, its rewards (step, amount).
+    type Episode = (usize, Vec<DecisionStep>, Vec<(u32, f64)>);
+
+    /// Episodes of different lengths over three runs, each step with its own key, and rewards.
+    fn episodes() -> Vec<Episode> {
+        let mut next = 0;
+        let mut keys = |n: usize| -> Vec<DecisionStep> {
+            (0..n)
+                .map(|_| {
+                    next += 1;
+                    step(next - 1)
+                })
+                .collect()
+        };
+        vec![
+            (0, keys(3), vec![(0, 1.0), (2, 2.0)]),
+            (1, keys(5), vec![(4, 0.5)]),
+            (0, keys(1), vec![(0, 3.0)]),
+            (2, keys(5), vec![(1, 1.5), (3, 1.0)]),
+            (1, keys(4), vec![]),
+        ]
+    }
+
+    #[test]
+    fn steps_are_kept_in_step_order_longest_episode_first() {
+        let episodes = episodes();
+        let data = DecisionData::new(
+            3,
+            episodes
+                .iter()
+                .map(|(run, steps, rewards)| EpisodeSteps {
+                    run: *run,
+                    steps,
+                    rewards,
+                })
+                .collect(),
+        );
+        assert_eq!(data.horizon, 5);
+        let lengths: Vec<usize> = data.episodes.iter().map(|e| e.len).collect();
+        assert_eq!(lengths, [5, 5, 4, 3, 1]);
+        let runs: Vec<usize> = data.episodes.iter().map(|e| e.run).collect();
+        assert_eq!(runs, [1, 2, 1, 0, 0]);
+        // At t = 3 the three longest episodes run: their fourth steps.
+        let keys: Vec<u32> = data.at(3).iter().map(|s| s.key).collect();
+        assert_eq!(keys, [3 + 3, 9 + 3, 14 + 3]);
+        assert_eq!(data.at(4).len(), 2);
+        assert_eq!(data.first_step(4).map(|s| s.key), Some(8));
+        // Each reward sits at its own step: (episode order, t) → index.
+        let total: f64 = data.rewards.iter().map(|r| r.1).sum();
+        assert_eq!(total, 9.0);
+        let at = |i: usize, t: usize| (data.offsets[t] + i) as u32;
+        assert!(data.rewards.contains(&(at(0, 4), 0.5)));
+        assert!(data.rewards.contains(&(at(4, 0), 3.0)));
+        assert!(data.rewards.contains(&(at(3, 2), 2.0)));
+    }
+
+    #[test]
+    fn per_decision_sums_match_the_definitions_on_uneven_episodes() {
+        let episodes = episodes();
+        let data = DecisionData::new(
+            3,
+            episodes
+                .iter()
+                .map(|(run, steps, rewards)| EpisodeSteps {
+                    run: *run,
+                    steps,
+                    rewards,
+                })
+                .collect(),
+        );
+        let keys: usize = episodes.iter().map(|e| e.1.len()).sum();
+        // Log ratios spread over a few orders of magnitude, one of them forbidding its action.
+        let ratio: Vec<f64> = (0..keys)
+            .map(|k| {
+                if k == 6 {
+                    f64::NEG_INFINITY
+                } else {
+                    ((k * 7 % 5) as f64 - 2.0) * 0.9
+                }
+            })
+            .collect();
+        let machine: Machine = "--nstates 1 --s0 0 --rwm0 5".parse().unwrap();
+        let target = Target::identity(&machine);
+        let sums = data.sums(&target, &ratio, None);
+        let all = [0, 1, 2];
+        let got = sums.estimates(&all);
+
+        // PDIS = (1/n) Σ_i Σ_t w_{t−1} e_t; CWPDIS = Σ_t Σ_i w_{t−1} e_t / Σ_i w_{t−1}.
+        let n = episodes.len() as f64;
+        let weights: Vec<Vec<f64>> = episodes
+            .iter()
+            .map(|(_, steps, _)| {
+                let mut w = 1.0;
+                std::iter::once(1.0)
+                    .chain(steps.iter().map(|s| {
+                        w *= ratio[s.key as usize].exp();
+                        w
+                    }))
+                    .collect()
+            })
+            .collect();
+        let reward = |e: usize, t: usize| -> f64 {
+            episodes[e]
+                .2
+                .iter()
+                .filter(|r| r.0 as usize == t)
+                .map(|r| r.1)
+                .sum()
+        };
+        // weights[e][t] = w_{t−1} for t = 0..=len: an episode that has ended keeps its last
+        // weight in the normaliser (it earns nothing more, as if absorbed).
+        let h = data.horizon;
+        let (mut num, mut den) = (vec![0.0; h], vec![0.0; h]);
+        for (e, w) in weights.iter().enumerate() {
+            for (t, &w) in w.iter().enumerate().take(h) {
+                num[t] += w * reward(e, t);
+                den[t] += w;
+            }
+        }
+        let mut pdis: f64 = num.iter().sum();
+        let cwpdis: f64 = num.iter().zip(&den).map(|(n, d)| n / d).sum();
+        pdis /= n;
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs().max(1.0);
+        assert!(close(got.pdis.unwrap(), pdis), "{got:?} vs {pdis}");
+        assert!(close(got.cwpdis.unwrap(), cwpdis), "{got:?} vs {cwpdis}");
+        // Without a model, DR is PDIS.
+        assert!(close(got.dr.unwrap(), pdis));
     }
 }

@@ -12,7 +12,7 @@ use pfsm_shared::trace::Step;
 use pfsm_shared::{Action, Machine, MAX_STATES, MAX_TRANSITIONS};
 use sim_hal::RewardDetector;
 
-use super::decisions::{DecisionData, DecisionEpisode, DecisionStep};
+use super::decisions::{DecisionData, DecisionStep, EpisodeSteps};
 use super::likelihood::{
     ln_sum, same_destination, unsupported_action, Context, Likelihood, Unsupported,
 };
@@ -135,17 +135,9 @@ impl Evidence {
         let mut observations =
             ObservationCounts::new(detector, data.machine.len(), data.runs.len());
         let total_steps: usize = data.episodes.iter().map(|e| e.steps.len()).sum();
-        let mut decisions = DecisionData {
-            steps: Vec::with_capacity(total_steps),
-            episodes: Vec::with_capacity(data.episodes.len()),
-            runs: data.runs.len(),
-            horizon: data
-                .episodes
-                .iter()
-                .map(|e| e.steps.len())
-                .max()
-                .unwrap_or(0),
-        };
+        // Each episode's decision steps, one episode after the other (then put in step order).
+        let mut decision_steps: Vec<DecisionStep> = Vec::with_capacity(total_steps);
+        let mut decision_episodes: Vec<(usize, usize)> = Vec::with_capacity(data.episodes.len());
         let mut memory = Vec::new();
         let mut age = Vec::new();
         let mut checkpoints: Vec<u32> =
@@ -170,7 +162,7 @@ impl Evidence {
             memory.extend(memories(detector, &episode.steps));
             super::model::age_classes(&episode.steps, &mut age);
             observations.add(run_of[e], &episode.steps, &memory, &age);
-            let decision_start = decisions.steps.len();
+            let decision_start = decision_steps.len();
             let mut first_visit = [None; MAX_STATES];
             let mut time_in = [0u32; MAX_STATES];
             let mut fired = [[0u32; MAX_TRANSITIONS]; MAX_STATES];
@@ -211,7 +203,7 @@ impl Evidence {
                         scratch.push(0);
                     }
                     let k = key_ids[key_slot];
-                    decisions.steps.push(DecisionStep {
+                    decision_steps.push(DecisionStep {
                         key: k,
                         state: step.state,
                         entering: step.entering,
@@ -237,12 +229,7 @@ impl Evidence {
                     counts: from..counts.len() as u32,
                 });
             }
-            decisions.episodes.push(DecisionEpisode {
-                start: decision_start,
-                len: episode.steps.len(),
-                run: run_of[e],
-                rewards: rewards.episodes[e].clone(),
-            });
+            decision_episodes.push((decision_start, episode.steps.len()));
             episodes.push(EpisodeSummary {
                 run: episode.run,
                 robot: episode.robot,
@@ -254,6 +241,18 @@ impl Evidence {
                 segments,
             });
         }
+        let decisions = DecisionData::new(
+            data.runs.len(),
+            decision_episodes
+                .iter()
+                .enumerate()
+                .map(|(e, &(start, len))| EpisodeSteps {
+                    run: run_of[e],
+                    steps: &decision_steps[start..start + len],
+                    rewards: &rewards.episodes[e],
+                })
+                .collect(),
+        );
         Evidence {
             behaviour: data.machine.clone(),
             destination_firings: data.destination_firings,

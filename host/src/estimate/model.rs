@@ -608,7 +608,9 @@ impl ObservationModel {
     }
 
     /// V^τ for τ = 0..=horizon (V^0 = V^1 = 0: the last logged step has no next step to earn
-    /// in), every τ when `keep_all`, else only V^horizon.
+    /// in), every τ when `keep_all`, else only V^horizon. With `keep_all` the action values
+    /// Q^τ the induction goes through are kept too ([`Values::action`]): the doubly robust
+    /// estimators read one or more at every logged step.
     ///
     /// Once V^τ − V^{τ−1} stops changing (to [`SETTLED`]), every further step adds the same
     /// increment: the induction stops there and V^τ for later τ is V^settled plus the increment
@@ -617,21 +619,29 @@ impl ObservationModel {
     pub fn values(&self, plan: &Plan, horizon: usize, keep_all: bool) -> Values {
         let op = self.operator(plan);
         let len = plan.len();
+        let rows = op.rows();
+        // V^0 … V^kept and Q^0 … Q^kept(+1), one τ after the other: the estimators read the
+        // robots' steps in step order, so each step's values sit together.
         let mut all = Vec::new();
+        let mut actions = Vec::new();
         let mut prev = vec![0.0; len];
         let mut cur = vec![0.0; len];
+        let mut q = vec![0.0; rows];
         let mut step = vec![0.0; len];
         if keep_all {
             all.reserve((horizon.min(512) + 1) * len);
+            actions.reserve((horizon.min(512) + 2) * rows);
             all.extend_from_slice(&prev);
+            actions.extend_from_slice(&q);
             if horizon >= 1 {
                 all.extend_from_slice(&prev);
+                actions.extend_from_slice(&q);
             }
         }
         let mut tau = 1;
         let mut settled = false;
         while tau < horizon {
-            op.apply(&prev, &mut cur);
+            op.apply(&prev, &mut q, &mut cur);
             tau += 1;
             let mut same = true;
             let mut largest = 0.0f64;
@@ -646,6 +656,7 @@ impl ObservationModel {
             std::mem::swap(&mut prev, &mut cur);
             if keep_all {
                 all.extend_from_slice(&prev);
+                actions.extend_from_slice(&q);
             }
             if same && tau > 2 {
                 settled = true;
@@ -653,11 +664,20 @@ impl ObservationModel {
             }
         }
         let kept = tau.min(horizon);
-        if !settled {
+        let mut action_step = vec![0.0; rows];
+        if settled {
+            if keep_all {
+                // Q^{kept+1} from V^kept; later ones add M·increment per step.
+                op.actions(&prev, &mut q, true);
+                actions.extend_from_slice(&q);
+                op.actions(&step, &mut action_step, false);
+            }
+        } else {
             step.iter_mut().for_each(|d| *d = 0.0);
         }
         let left = horizon.saturating_sub(kept) as f64;
         let last: Vec<f64> = prev.iter().zip(&step).map(|(v, d)| v + left * d).collect();
+        let actions_kept = if keep_all && settled { kept + 1 } else { kept };
         Values {
             len,
             horizon,
@@ -665,60 +685,94 @@ impl ObservationModel {
             step,
             last,
             all,
+            blocks: op.blocks,
+            slots: op.slots,
+            observations: plan.observations,
+            contexts: plan.contexts,
+            rows,
+            actions,
+            actions_kept,
+            action_step,
         }
     }
 
-    /// The one-step map V^τ = c + M V^{τ−1} of `plan`, as a sparse matrix.
+    /// The one-step map of `plan`: Q^τ = c + M V^{τ−1} as a sparse matrix over the (target
+    /// state, observation class, destination) blocks of contexts the target can take, and V^τ
+    /// as the action distribution's mean of Q^τ (an entering step stays: its V is Q(stay)).
     fn operator(&self, plan: &Plan) -> Operator {
-        let len = plan.len();
+        let n = plan.observations;
+        let contexts = plan.contexts;
+        let slots = plan.states + 1;
         let mut op = Operator {
-            constant: vec![0.0; len],
-            start: Vec::with_capacity(len + 1),
+            constant: Vec::new(),
+            start: vec![0],
             column: Vec::new(),
             coefficient: Vec::new(),
+            v_start: Vec::with_capacity(plan.len() + 1),
+            v_row: Vec::new(),
+            v_weight: Vec::new(),
+            blocks: vec![u32::MAX; plan.states * n * slots],
+            slots,
         };
-        let n = plan.observations;
-        // Rows in index order: x = ((j·2 + e)·n + o)·C + c; states the target cannot reach
-        // keep V = 0 at no cost.
-        for x in 0..len {
-            op.start.push(op.column.len() as u32);
-            let c = x % plan.contexts;
-            let o = (x / plan.contexts) % n;
-            let e = (x / plan.contexts / n) % 2;
-            let j = x / plan.contexts / n / 2;
-            if !plan.reachable[j] {
-                continue;
-            }
+        // The Q rows, one block of contexts per (j, o, destination) the target can take;
+        // states the target cannot reach have none (V = 0 at no cost).
+        for j in (0..plan.states).filter(|&j| plan.reachable[j]) {
             let s = plan.behaviour[j];
-            let (stay, takes) = &plan.actions[j * n + o];
-            let moves: Vec<(f64, (usize, bool))> = if e == 1 {
-                vec![(1.0, (j, false))]
-            } else {
-                std::iter::once((*stay, (j, false)))
-                    .chain(takes.iter().map(|&(p, d)| (p, (d, true))))
-                    .filter(|(p, _)| *p > 0.0)
-                    .collect()
-            };
-            for (pa, to) in moves {
-                for succ in self.successors(s, o, c) {
-                    let p = pa * succ.probability;
-                    op.constant[x] += p * succ.reward;
-                    op.column.push(plan.index(
-                        to.0,
-                        to.1,
-                        succ.observation as usize,
-                        succ.context as usize,
-                    ) as u32);
-                    op.coefficient.push(p);
+            for o in 0..n {
+                let (_, takes) = &plan.actions[j * n + o];
+                let destinations =
+                    std::iter::once((j, false)).chain(takes.iter().map(|&(_, d)| (d, true)));
+                for to in destinations {
+                    let b = (j * n + o) * slots + slot(to);
+                    if op.blocks[b] != u32::MAX {
+                        continue;
+                    }
+                    op.blocks[b] = op.constant.len() as u32;
+                    for c in 0..contexts {
+                        let mut constant = 0.0;
+                        for succ in self.successors(s, o, c) {
+                            constant += succ.probability * succ.reward;
+                            op.column.push(plan.index(
+                                to.0,
+                                to.1,
+                                succ.observation as usize,
+                                succ.context as usize,
+                            ) as u32);
+                            op.coefficient.push(succ.probability);
+                        }
+                        op.constant.push(constant);
+                        op.start.push(op.column.len() as u32);
+                    }
                 }
             }
         }
-        op.start.push(op.column.len() as u32);
+        // The V rows in index order: x = ((j·2 + e)·n + o)·C + c.
+        for x in 0..plan.len() {
+            op.v_start.push(op.v_row.len() as u32);
+            let c = x % contexts;
+            let o = (x / contexts) % n;
+            let e = (x / contexts / n) % 2;
+            let j = x / contexts / n / 2;
+            if !plan.reachable[j] {
+                continue;
+            }
+            let row = |to: (usize, bool)| op.blocks[(j * n + o) * slots + slot(to)] + c as u32;
+            let (stay, takes) = &plan.actions[j * n + o];
+            let mut moves = vec![(row((j, false)), if e == 1 { 1.0 } else { *stay })];
+            if e == 0 {
+                moves.extend(takes.iter().map(|&(p, d)| (row((d, true)), p)));
+            }
+            for (r, p) in moves.into_iter().filter(|&(_, p)| p > 0.0) {
+                op.v_row.push(r);
+                op.v_weight.push(p);
+            }
+        }
+        op.v_start.push(op.v_row.len() as u32);
         op
     }
 
-    /// Q^τ(x, a) for x = (j, entering, o, k) and the target action leading to `to`, from the
-    /// stored values.
+    /// Q^τ(x, a) for x = (j, o, k), non-entering, and the target action leading to `to`: as
+    /// the induction kept it, else from the stored values.
     #[inline]
     pub fn action_value(
         &self,
@@ -731,115 +785,22 @@ impl ObservationModel {
         if tau < 2 {
             return 0.0;
         }
+        if let Some(q) = values.action(tau, x, slot(to)) {
+            return q;
+        }
         let (j, o, k) = x;
         let next = values.at(tau - 1);
         self.continuation(plan, plan.behaviour[j], o, k, to, next)
     }
-
-    /// Q^τ(x, a → `to`) for τ − 1 beyond where the induction settled, as (A, B) with
-    /// Q^τ = A + (τ − 1 − settled)·B: V^{τ−1} = V^settled + (τ − 1 − settled)·increment is affine
-    /// in τ, so one pass over the successors serves every later τ.
-    pub fn settled_action_value(
-        &self,
-        plan: &Plan,
-        values: &Values,
-        x: (usize, usize, usize),
-        to: (usize, bool),
-    ) -> (f64, f64) {
-        let (j, o, k) = x;
-        let base = values.at(values.settled_after());
-        let (mut a, mut b) = (0.0, 0.0);
-        for succ in self.successors(plan.behaviour[j], o, k) {
-            let x = plan.index(to.0, to.1, succ.observation as usize, succ.context as usize);
-            a += succ.probability * (succ.reward + base.get(x));
-            b += succ.probability * values.step[x];
-        }
-        (a, b)
-    }
-
-    /// V^τ(x) for a non-entering x at the exact observation `observed` (which matters where the
-    /// class lumps several neighbour counts), from Q^τ.
-    pub fn state_value_at(
-        &self,
-        plan: &Plan,
-        values: &Values,
-        machine: &Machine,
-        tau: usize,
-        x: (usize, usize, usize),
-        observed: Observation,
-    ) -> f64 {
-        let (j, o, k) = x;
-        if !self.resolution.lumps(observed) {
-            return values.at(tau).get(plan.index(j, false, o, k));
-        }
-        let d = TransitionDistribution::of_state(&machine.states()[j], observed, false);
-        Self::values_at(machine, &d, j, None, |to| {
-            self.action_value(plan, values, tau, x, to)
-        })
-        .0
-    }
-
-    /// V^τ(x) and Q^τ(x, a) of a non-entering x in target state `j` with the action distribution
-    /// `d` of the exact observation, and the logged action leading to `logged` (Q = 0 without
-    /// one), from `q_of(to)` = Q^τ(x, a → to): each Q is asked for once and serves both.
-    #[inline]
-    pub fn values_at(
-        machine: &Machine,
-        d: &TransitionDistribution,
-        j: usize,
-        logged: Option<(usize, bool)>,
-        mut q_of: impl FnMut((usize, bool)) -> f64,
-    ) -> (f64, f64) {
-        let mut q = 0.0;
-        let mut found = logged.is_none();
-        let stay = q_of((j, false));
-        let mut v = d.stay * stay;
-        if logged == Some((j, false)) {
-            q = stay;
-            found = true;
-        }
-        for (t, &p) in machine.states()[j].transitions.iter().zip(d.takes()) {
-            let to = (t.destination as usize, true);
-            if p > 0.0 || (!found && logged == Some(to)) {
-                let value = q_of(to);
-                v += p * value;
-                if !found && logged == Some(to) {
-                    q = value;
-                    found = true;
-                }
-            }
-        }
-        if !found {
-            if let Some(to) = logged {
-                q = q_of(to);
-            }
-        }
-        (v, q)
-    }
 }
 
-/// The action distributions of a machine's states at exact observations, computed once each:
-/// the per-step control variates meet the same few (state, floor, neighbour count) many times.
-pub struct Distributions<'a> {
-    machine: &'a Machine,
-    table: Vec<Option<TransitionDistribution>>,
-}
-
-impl<'a> Distributions<'a> {
-    pub fn new(machine: &'a Machine) -> Self {
-        Distributions {
-            machine,
-            table: vec![None; machine.len() * 3 * 256],
-        }
-    }
-
-    /// The non-entering distribution of state `j` at `o`.
-    #[inline]
-    pub fn get(&mut self, j: usize, o: Observation) -> &TransitionDistribution {
-        let i = (j * 3 + o.ground as usize) * 256 + o.neighbours as usize;
-        let machine = self.machine;
-        self.table[i]
-            .get_or_insert_with(|| TransitionDistribution::of_state(&machine.states()[j], o, false))
+/// A destination's slot among a state's actions: stay, then enter each target state.
+#[inline]
+pub fn slot(to: (usize, bool)) -> usize {
+    if to.1 {
+        1 + to.0
+    } else {
+        0
     }
 }
 
@@ -847,22 +808,49 @@ impl<'a> Distributions<'a> {
 /// At 10⁻¹⁰ the extrapolated rest of a 1,200-step horizon is off by less than 10⁻⁷ of the value.
 const SETTLED: f64 = 1e-10;
 
-/// A sparse affine map x ↦ c + M x.
+/// The one-step map: Q = c + M V (sparse), then V = W Q (sparse).
 struct Operator {
+    /// Per Q row: c, and M's row as (column, coefficient) from `start`.
     constant: Vec<f64>,
     start: Vec<u32>,
     column: Vec<u32>,
     coefficient: Vec<f64>,
+    /// Per V row: W's row as (Q row, weight) from `v_start`.
+    v_start: Vec<u32>,
+    v_row: Vec<u32>,
+    v_weight: Vec<f64>,
+    /// [(j·n + o)·slots + slot] → first Q row of the block (one row per context), or MAX.
+    blocks: Vec<u32>,
+    slots: usize,
 }
 
 impl Operator {
+    fn rows(&self) -> usize {
+        self.constant.len()
+    }
+
+    /// Q = c + M·from (`constant`), or M·from alone.
     #[inline]
-    fn apply(&self, from: &[f64], to: &mut [f64]) {
-        for (x, out) in to.iter_mut().enumerate() {
-            let (a, b) = (self.start[x] as usize, self.start[x + 1] as usize);
-            let mut v = self.constant[x];
+    fn actions(&self, from: &[f64], q: &mut [f64], constant: bool) {
+        for (r, out) in q.iter_mut().enumerate() {
+            let (a, b) = (self.start[r] as usize, self.start[r + 1] as usize);
+            let mut v = if constant { self.constant[r] } else { 0.0 };
             for (&c, &p) in self.column[a..b].iter().zip(&self.coefficient[a..b]) {
                 v += p * from[c as usize];
+            }
+            *out = v;
+        }
+    }
+
+    /// Q^τ into `q` and V^τ into `to`, from V^{τ−1} in `from`.
+    #[inline]
+    fn apply(&self, from: &[f64], q: &mut [f64], to: &mut [f64]) {
+        self.actions(from, q, true);
+        for (x, out) in to.iter_mut().enumerate() {
+            let (a, b) = (self.v_start[x] as usize, self.v_start[x + 1] as usize);
+            let mut v = 0.0;
+            for (&r, &w) in self.v_row[a..b].iter().zip(&self.v_weight[a..b]) {
+                v += w * q[r as usize];
             }
             *out = v;
         }
@@ -880,8 +868,21 @@ pub struct Values {
     step: Vec<f64>,
     /// V^horizon.
     pub last: Vec<f64>,
-    /// V^0 … V^kept, when kept.
+    /// V^0 … V^kept, when kept: V^τ(x) at [τ·len + x].
     all: Vec<f64>,
+    /// The Q blocks: [(j·n + o)·slots + slot] → first row, or MAX where the target cannot
+    /// take that action (the plan's action distribution gives it no probability).
+    blocks: Vec<u32>,
+    slots: usize,
+    observations: usize,
+    contexts: usize,
+    /// Q rows per τ.
+    rows: usize,
+    /// Q^0 … Q^actions_kept, when every τ is kept: Q^τ of row r at [τ·rows + r]; beyond,
+    /// Q^τ adds `action_step` per step.
+    actions: Vec<f64>,
+    actions_kept: usize,
+    action_step: Vec<f64>,
 }
 
 /// V^τ of one τ, read lazily: V^kept + extra·step.
@@ -896,17 +897,53 @@ impl Row<'_> {
     /// V^τ(x).
     #[inline]
     pub fn get(&self, x: usize) -> f64 {
+        let v = self.base[x];
         // Before the induction settled (every τ of a chain that never does) the increment is not
         // read at all.
         if self.extra == 0.0 {
-            self.base[x]
+            v
         } else {
-            self.base[x] + self.extra * self.step[x]
+            v + self.extra * self.step[x]
         }
     }
 }
 
+/// V^τ and Q^τ of one τ: the values read at every step with τ steps to go.
+#[derive(Clone, Copy)]
+pub struct ValuesAt<'a> {
+    v: &'a [f64],
+    v_step: &'a [f64],
+    v_extra: f64,
+    q: &'a [f64],
+    q_step: &'a [f64],
+    q_extra: f64,
+}
+
+impl ValuesAt<'_> {
+    /// V^τ(x).
+    #[inline]
+    pub fn value(&self, x: usize) -> f64 {
+        self.v[x] + self.v_extra * self.v_step[x]
+    }
+
+    /// Q^τ of Q row `row` ([`Values::action_block`] + context).
+    #[inline]
+    pub fn action(&self, row: usize) -> f64 {
+        self.q[row] + self.q_extra * self.q_step[row]
+    }
+}
+
 impl Values {
+    /// Q^τ(x, a) for x = (j, o, k), non-entering, and the action leading to destination slot
+    /// `slot` ([`slot`]), as the induction computed it; `None` where it was not kept (the plan
+    /// gives that action no probability, or only V^horizon was kept).
+    #[inline]
+    pub fn action(&self, tau: usize, x: (usize, usize, usize), slot: usize) -> Option<f64> {
+        let (j, o, k) = x;
+        let block = self.action_block(j, o, slot)?;
+        Some(self.action_row(tau, block + k))
+    }
+
     /// The steps the backward induction ran before its increment settled (the horizon if it
     /// never did).
     pub fn settled_after(&self) -> usize {
@@ -929,6 +966,55 @@ impl Values {
             base: &self.all[t * self.len..(t + 1) * self.len],
             step: &self.step,
             extra: (tau - t) as f64,
+        }
+    }
+
+    /// The first Q row of the block of (target state j, observation class o, destination
+    /// slot `slot`): the row of context k is that plus k. `None` where the target cannot take
+    /// that action there, or only V^horizon was kept.
+    #[inline]
+    pub fn action_block(&self, j: usize, o: usize, slot: usize) -> Option<usize> {
+        if self.actions.is_empty() {
+            return None;
+        }
+        let block = *self
+            .blocks
+            .get((j * self.observations + o) * self.slots + slot)?;
+        (block != u32::MAX).then_some(block as usize)
+    }
+
+    /// V^τ and Q^τ of one τ (≤ horizon), where every τ was kept.
+    #[inline]
+    pub fn slice(&self, tau: usize) -> Option<ValuesAt<'_>> {
+        if self.all.is_empty() || self.actions.is_empty() {
+            return None;
+        }
+        let t = tau.min(self.kept);
+        let u = tau.min(self.actions_kept);
+        Some(ValuesAt {
+            v: &self.all[t * self.len..(t + 1) * self.len],
+            v_step: &self.step,
+            v_extra: (tau - t) as f64,
+            q: &self.actions[u * self.rows..(u + 1) * self.rows],
+            q_step: &self.action_step,
+            q_extra: (tau - u) as f64,
+        })
+    }
+
+    /// Whether only V^horizon was kept (no V^τ, no Q^τ).
+    pub fn is_empty_table(&self) -> bool {
+        self.all.is_empty()
+    }
+
+    /// Q^τ of Q row `row` (from [`Values::action_block`]).
+    #[inline]
+    pub fn action_row(&self, tau: usize, row: usize) -> f64 {
+        let t = tau.min(self.actions_kept);
+        let base = self.actions[t * self.rows + row];
+        if t == tau {
+            base
+        } else {
+            base + (tau - t) as f64 * self.action_step[row]
         }
     }
 }
