@@ -195,30 +195,11 @@ impl DecisionData {
     ) -> DecisionSums {
         let horizon = self.horizon;
         let runs = self.runs;
-        // First pass: the largest log weight at every step.
-        let mut max = vec![f64::NEG_INFINITY; horizon];
-        let mut lw = vec![0.0; self.episodes.len()];
-        for (t, m) in max.iter_mut().enumerate() {
-            for (lw, step) in lw.iter_mut().zip(self.at(t)) {
-                *lw += ratio[step.key as usize];
-                if *lw > *m {
-                    *m = *lw;
-                }
-            }
-        }
+        // m_{t−1} for t = 0..=horizon, filled in step by step: the largest log weight at each
+        // step, found just before the step's sums (while its steps are in cache).
         let mut scale = Vec::with_capacity(horizon + 1);
         scale.push(0.0);
-        scale.extend_from_slice(&max);
-        // e^{m_{t−1} − m_t}: carries a relative weight from one step's scale to the next.
-        let carry: Vec<f64> = (0..horizon)
-            .map(|t| {
-                if scale[t + 1] == f64::NEG_INFINITY {
-                    0.0
-                } else {
-                    (scale[t] - scale[t + 1]).exp()
-                }
-            })
-            .collect();
+        let mut lw = vec![0.0; self.episodes.len()];
         let linear: Vec<f64> = ratio.iter().map(|r| r.exp()).collect();
 
         let mut cells = vec![Cell::default(); runs * horizon];
@@ -237,8 +218,21 @@ impl DecisionData {
         for t in 0..horizon {
             let first = self.offsets[t];
             let steps = self.at(t);
+            let mut m = f64::NEG_INFINITY;
+            for (lw, step) in lw.iter_mut().zip(steps) {
+                *lw += ratio[step.key as usize];
+                if *lw > m {
+                    m = *lw;
+                }
+            }
+            // e^{m_{t−1} − m_t}: carries a relative weight from one step's scale to the next.
+            let carry = if m == f64::NEG_INFINITY {
+                0.0
+            } else {
+                (scale[t] - m).exp()
+            };
+            scale.push(m);
             let row = &mut cells[t * runs..(t + 1) * runs];
-            let carry = carry[t];
             // Episodes of one length share τ, and the longest come first.
             let mut i = 0;
             while i < steps.len() {
