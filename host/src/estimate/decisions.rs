@@ -616,10 +616,9 @@ mod tests {
         ]
     }
 
-    #[test]
-    fn steps_are_kept_in_step_order_longest_episode_first() {
-        let episodes = episodes();
-        let data = DecisionData::new(
+    /// The decision data of `episodes`, over three runs.
+    fn data(episodes: &[Episode]) -> DecisionData {
+        DecisionData::new(
             3,
             episodes
                 .iter()
@@ -629,7 +628,13 @@ mod tests {
                     rewards,
                 })
                 .collect(),
-        );
+        )
+    }
+
+    #[test]
+    fn steps_are_kept_in_step_order_longest_episode_first() {
+        let episodes = episodes();
+        let data = data(&episodes);
         assert_eq!(data.horizon, 5);
         let lengths: Vec<usize> = data.episodes.iter().map(|e| e.len).collect();
         assert_eq!(lengths, [5, 5, 4, 3, 1]);
@@ -652,17 +657,7 @@ mod tests {
     #[test]
     fn per_decision_sums_match_the_definitions_on_uneven_episodes() {
         let episodes = episodes();
-        let data = DecisionData::new(
-            3,
-            episodes
-                .iter()
-                .map(|(run, steps, rewards)| EpisodeSteps {
-                    run: *run,
-                    steps,
-                    rewards,
-                })
-                .collect(),
-        );
+        let data = data(&episodes);
         let keys: usize = episodes.iter().map(|e| e.1.len()).sum();
         // Log ratios spread over a few orders of magnitude, one of them forbidding its action.
         let ratio: Vec<f64> = (0..keys)
