@@ -43,6 +43,22 @@ pub struct DecisionStep {
     pub action: u8,
 }
 
+impl DecisionStep {
+    /// A slot's content before its step is written.
+    pub const EMPTY: DecisionStep = DecisionStep {
+        key: 0,
+        state: 0,
+        entering: false,
+        memory: 0,
+        age: 0,
+        observation: Observation {
+            ground: pfsm_shared::Ground::White,
+            neighbours: 0,
+        },
+        action: 0,
+    };
+}
+
 /// The steps of every episode, with their rewards, in step order.
 ///
 /// Step t of every episode still running at t sits at `steps[offsets[t]..offsets[t + 1]]`, in
@@ -78,50 +94,107 @@ pub struct EpisodeSteps<'a> {
     pub rewards: &'a [(u32, f64)],
 }
 
-impl DecisionData {
-    /// The data of `episodes` (any order), `runs` runs.
-    pub fn new(runs: usize, mut episodes: Vec<EpisodeSteps<'_>>) -> DecisionData {
+/// Where each step of each episode goes in [`DecisionData`]'s step order, worked out from the
+/// episodes' lengths alone, so that the steps can be written straight into place.
+#[derive(Clone, Debug)]
+pub struct StepOrder {
+    /// Per episode (data-set order), its place in the longest-first order.
+    rank: Vec<usize>,
+    /// Per place, the episode's length.
+    lengths: Vec<usize>,
+    offsets: Vec<usize>,
+}
+
+impl StepOrder {
+    /// The order of episodes of lengths `lengths` (data-set order).
+    pub fn new(lengths: &[usize]) -> StepOrder {
+        let mut by_length: Vec<usize> = (0..lengths.len()).collect();
         // Longest first; a stable sort keeps the data set's order among equals.
-        episodes.sort_by_key(|e| std::cmp::Reverse(e.steps.len()));
-        let horizon = episodes.first().map_or(0, |e| e.steps.len());
-        let total: usize = episodes.iter().map(|e| e.steps.len()).sum();
-        let mut steps = Vec::with_capacity(total);
+        by_length.sort_by_key(|&e| std::cmp::Reverse(lengths[e]));
+        let mut rank = vec![0; lengths.len()];
+        for (place, &e) in by_length.iter().enumerate() {
+            rank[e] = place;
+        }
+        let sorted: Vec<usize> = by_length.iter().map(|&e| lengths[e]).collect();
+        let horizon = sorted.first().copied().unwrap_or(0);
         let mut offsets = Vec::with_capacity(horizon + 1);
-        let mut running = episodes.len();
+        let mut total = 0;
+        let mut running = sorted.len();
         for t in 0..horizon {
-            while running > 0 && episodes[running - 1].steps.len() <= t {
+            while running > 0 && sorted[running - 1] <= t {
                 running -= 1;
             }
-            offsets.push(steps.len());
-            steps.extend(episodes[..running].iter().map(|e| e.steps[t]));
+            offsets.push(total);
+            total += running;
         }
-        offsets.push(steps.len());
-        let mut rewards: Vec<(u32, f64)> = episodes
-            .iter()
-            .enumerate()
-            .flat_map(|(i, e)| {
-                let offsets = &offsets;
-                e.rewards
-                    .iter()
-                    .filter(move |&&(t, _)| (t as usize) < e.steps.len())
-                    .map(move |&(t, r)| ((offsets[t as usize] + i) as u32, r))
-            })
-            .collect();
+        offsets.push(total);
+        StepOrder {
+            rank,
+            lengths: sorted,
+            offsets,
+        }
+    }
+
+    /// The index of step t of episode `e` (data-set order).
+    #[inline]
+    pub fn index(&self, e: usize, t: usize) -> usize {
+        self.offsets[t] + self.rank[e]
+    }
+
+    /// Every step's slot, filled with `fill` until written.
+    pub fn slots(&self, fill: DecisionStep) -> Vec<DecisionStep> {
+        vec![fill; self.offsets.last().copied().unwrap_or(0)]
+    }
+
+    /// The data from `steps` (every slot written) and the episodes' runs and rewards (step,
+    /// amount), both in data-set order.
+    pub fn data(
+        self,
+        runs: usize,
+        steps: Vec<DecisionStep>,
+        episodes: impl Iterator<Item = (usize, Vec<(u32, f64)>)>,
+    ) -> DecisionData {
+        let mut order = vec![DecisionEpisode { len: 0, run: 0 }; self.rank.len()];
+        let mut rewards = Vec::new();
+        for (e, (run, events)) in episodes.enumerate() {
+            let place = self.rank[e];
+            let len = self.lengths[place];
+            order[place] = DecisionEpisode { len, run };
+            rewards.extend(
+                events
+                    .into_iter()
+                    .filter(|&(t, _)| (t as usize) < len)
+                    .map(|(t, r)| (self.index(e, t as usize) as u32, r)),
+            );
+        }
         rewards.sort_by_key(|&(at, _)| at);
         DecisionData {
             steps,
-            offsets,
-            episodes: episodes
-                .iter()
-                .map(|e| DecisionEpisode {
-                    len: e.steps.len(),
-                    run: e.run,
-                })
-                .collect(),
+            horizon: self.offsets.len() - 1,
+            offsets: self.offsets,
+            episodes: order,
             rewards,
             runs,
-            horizon,
         }
+    }
+}
+
+impl DecisionData {
+    /// The data of `episodes` (any order), `runs` runs.
+    pub fn new(runs: usize, episodes: Vec<EpisodeSteps<'_>>) -> DecisionData {
+        let lengths: Vec<usize> = episodes.iter().map(|e| e.steps.len()).collect();
+        let order = StepOrder::new(&lengths);
+        let mut steps = order.slots(DecisionStep::EMPTY);
+        for (e, episode) in episodes.iter().enumerate() {
+            for (t, &step) in episode.steps.iter().enumerate() {
+                steps[order.index(e, t)] = step;
+            }
+        }
+        order.data(
+            runs,
+            steps,
+            episodes.iter().map(|e| (e.run, e.rewards.to_vec())),
+        )
     }
 
     /// The steps at time t of the episodes still running then (the i-th is episode i's).

@@ -12,7 +12,7 @@ use pfsm_shared::trace::Step;
 use pfsm_shared::{Action, Machine, MAX_STATES, MAX_TRANSITIONS};
 use sim_hal::RewardDetector;
 
-use super::decisions::{DecisionData, DecisionStep, EpisodeSteps};
+use super::decisions::{DecisionData, DecisionStep, StepOrder};
 use super::likelihood::{
     ln_sum, same_destination, unsupported_action, Context, Likelihood, Unsupported,
 };
@@ -134,10 +134,10 @@ impl Evidence {
             .collect();
         let mut observations =
             ObservationCounts::new(detector, data.machine.len(), data.runs.len());
-        let total_steps: usize = data.episodes.iter().map(|e| e.steps.len()).sum();
-        // Each episode's decision steps, one episode after the other (then put in step order).
-        let mut decision_steps: Vec<DecisionStep> = Vec::with_capacity(total_steps);
-        let mut decision_episodes: Vec<(usize, usize)> = Vec::with_capacity(data.episodes.len());
+        // The decision steps, written straight into their step-order places.
+        let lengths: Vec<usize> = data.episodes.iter().map(|e| e.steps.len()).collect();
+        let order = StepOrder::new(&lengths);
+        let mut decision_steps = order.slots(DecisionStep::EMPTY);
         let mut memory = Vec::new();
         let mut age = Vec::new();
         let mut checkpoints: Vec<u32> =
@@ -162,7 +162,6 @@ impl Evidence {
             memory.extend(memories(detector, &episode.steps));
             super::model::age_classes(&episode.steps, &mut age);
             observations.add(run_of[e], &episode.steps, &memory, &age);
-            let decision_start = decision_steps.len();
             let mut first_visit = [None; MAX_STATES];
             let mut time_in = [0u32; MAX_STATES];
             let mut fired = [[0u32; MAX_TRANSITIONS]; MAX_STATES];
@@ -203,7 +202,7 @@ impl Evidence {
                         scratch.push(0);
                     }
                     let k = key_ids[key_slot];
-                    decision_steps.push(DecisionStep {
+                    decision_steps[order.index(e, t as usize)] = DecisionStep {
                         key: k,
                         state: step.state,
                         entering: step.entering,
@@ -211,7 +210,7 @@ impl Evidence {
                         age: age[t as usize],
                         observation: step.observation,
                         action: step.fired.map_or(0, |k| k + 1),
-                    });
+                    };
                     if scratch[k as usize] == 0 {
                         touched.push(k);
                     }
@@ -229,7 +228,6 @@ impl Evidence {
                     counts: from..counts.len() as u32,
                 });
             }
-            decision_episodes.push((decision_start, episode.steps.len()));
             episodes.push(EpisodeSummary {
                 run: episode.run,
                 robot: episode.robot,
@@ -241,17 +239,13 @@ impl Evidence {
                 segments,
             });
         }
-        let decisions = DecisionData::new(
+        let decisions = order.data(
             data.runs.len(),
-            decision_episodes
+            decision_steps,
+            run_of
                 .iter()
-                .enumerate()
-                .map(|(e, &(start, len))| EpisodeSteps {
-                    run: run_of[e],
-                    steps: &decision_steps[start..start + len],
-                    rewards: &rewards.episodes[e],
-                })
-                .collect(),
+                .zip(&rewards.episodes)
+                .map(|(&run, r)| (run, r.clone())),
         );
         Evidence {
             behaviour: data.machine.clone(),

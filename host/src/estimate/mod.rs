@@ -40,7 +40,7 @@ pub use crate::estimator::Estimator;
 pub use beyond::{Beyond, BeyondError};
 pub use decisions::{
     ControlVariates, DecisionData, DecisionEpisode, DecisionEstimates, DecisionStep, DecisionSums,
-    EpisodeSteps,
+    EpisodeSteps, StepOrder,
 };
 pub use evidence::{EpisodeSummary, EpisodeWeights, Evidence, KeyProbabilities};
 pub use interval::{intervals, EstimateInterval, IntervalSettings, ModelResampling};

@@ -629,8 +629,10 @@ impl ObservationModel {
         let mut q = vec![0.0; rows];
         let mut step = vec![0.0; len];
         if keep_all {
-            all.reserve((horizon.min(512) + 1) * len);
-            actions.reserve((horizon.min(512) + 2) * rows);
+            // Room for every τ at once (only what is written is touched): growing the tables
+            // copied them.
+            all.reserve((horizon + 1) * len);
+            actions.reserve((horizon + 2) * rows);
             all.extend_from_slice(&prev);
             actions.extend_from_slice(&q);
             if horizon >= 1 {
