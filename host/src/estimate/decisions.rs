@@ -403,22 +403,25 @@ struct StepPlan {
 
 const MOVES: usize = MAX_TRANSITIONS + 1;
 
-/// A [`StepPlan`] with the model's Q rows of the key's observation class (context 0; the row
-/// of context k is that plus k), where every one is kept: a key that does not enter knows its
-/// class. Small, so that the plans of all keys stay in cache.
+/// A [`StepPlan`] with the model's rows (context 0; the row of context k is that plus k), where
+/// every one is kept, per floor class: a key that does not enter knows its class, one that
+/// enters (whose steps stay) has a row per class. Small, so that the plans of all keys stay in
+/// cache.
 #[derive(Clone, Copy, Debug)]
 struct Rows {
     /// Moves (0: read V at `x` + k); [`UNKNOWN`] before the key's plan is worked out, [`SLOW`]
     /// where it has no rows.
     len: u32,
-    /// x of context 0 (read directly).
-    x: u32,
-    /// The logged action's destination ([`NONE`]: the target cannot take it).
-    logged: u32,
+    /// Per floor class, x of context 0 (read directly).
+    x: [u32; CLASSES],
+    /// Per floor class, the logged action's destination ([`NONE`]: the target cannot take it).
+    logged: [u32; CLASSES],
     rows: [u32; MOVES],
     p: [f64; MOVES],
 }
 
+/// Floor classes of the model ([`super::model::Resolution::observations`]).
+const CLASSES: usize = 3;
 const UNKNOWN: u32 = u32::MAX;
 const SLOW: u32 = u32::MAX - 1;
 const NONE: u32 = u32::MAX;
@@ -426,8 +429,8 @@ const NONE: u32 = u32::MAX;
 impl Rows {
     const UNKNOWN: Rows = Rows {
         len: UNKNOWN,
-        x: 0,
-        logged: NONE,
+        x: [0; CLASSES],
+        logged: [NONE; CLASSES],
         rows: [0; MOVES],
         p: [0.0; MOVES],
     };
@@ -442,8 +445,9 @@ impl Rows {
         weighted: bool,
     ) -> (f64, f64) {
         let k = c.plan.context(step.age, step.memory);
+        let o = c.model.resolution.index(step.observation);
         let v = if self.len == 0 {
-            at.value(self.x as usize + k)
+            at.value(self.x[o] as usize + k)
         } else {
             let n = self.len as usize;
             self.p[..n]
@@ -452,8 +456,8 @@ impl Rows {
                 .map(|(&p, &b)| p * at.action(b as usize + k))
                 .sum()
         };
-        let q = if weighted && self.logged != NONE {
-            at.action(self.logged as usize + k)
+        let q = if weighted && self.logged[o] != NONE {
+            at.action(self.logged[o] as usize + k)
         } else {
             0.0
         };
@@ -500,24 +504,30 @@ impl StepPlan {
     /// kept.
     fn rows(&self, c: &ControlVariates<'_>, step: &DecisionStep) -> Option<Rows> {
         let j = self.state?;
-        if self.entering || c.values.is_empty_table() {
+        if c.values.is_empty_table() || c.model.resolution.observations() != CLASSES {
             return None;
         }
-        let o = c.model.resolution.index(step.observation);
-        let block = |slot: usize| c.values.action_block(j, o, slot).map(|b| b as u32);
         let mut rows = Rows {
             len: self.len as u32,
-            x: c.plan.index(j, false, o, 0) as u32,
-            logged: NONE,
-            rows: [0; MOVES],
-            p: [0.0; MOVES],
+            ..Rows::UNKNOWN
         };
-        if let Some(s) = self.logged {
-            rows.logged = block(s)?;
-        }
-        for (i, &(p, s)) in self.moves[..self.len].iter().enumerate() {
-            rows.rows[i] = block(s)?;
-            rows.p[i] = p;
+        // An entering key's steps may be on any floor class; the others', on the key's own.
+        let classes = if self.entering {
+            0..CLASSES
+        } else {
+            let o = c.model.resolution.index(step.observation);
+            o..o + 1
+        };
+        for o in classes {
+            let block = |slot: usize| c.values.action_block(j, o, slot).map(|b| b as u32);
+            rows.x[o] = c.plan.index(j, self.entering, o, 0) as u32;
+            if let Some(s) = self.logged {
+                rows.logged[o] = block(s)?;
+            }
+            for (i, &(p, s)) in self.moves[..self.len].iter().enumerate() {
+                rows.rows[i] = block(s)?;
+                rows.p[i] = p;
+            }
         }
         Some(rows)
     }
