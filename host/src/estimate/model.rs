@@ -913,25 +913,21 @@ impl Row<'_> {
 /// V^τ and Q^τ of one τ: the values read at every step with τ steps to go.
 #[derive(Clone, Copy)]
 pub struct ValuesAt<'a> {
-    v: &'a [f64],
-    v_step: &'a [f64],
-    v_extra: f64,
-    q: &'a [f64],
-    q_step: &'a [f64],
-    q_extra: f64,
+    v: Row<'a>,
+    q: Row<'a>,
 }
 
 impl ValuesAt<'_> {
     /// V^τ(x).
     #[inline]
     pub fn value(&self, x: usize) -> f64 {
-        self.v[x] + self.v_extra * self.v_step[x]
+        self.v.get(x)
     }
 
     /// Q^τ of Q row `row` ([`Values::action_block`] + context).
     #[inline]
     pub fn action(&self, row: usize) -> f64 {
-        self.q[row] + self.q_extra * self.q_step[row]
+        self.q.get(row)
     }
 }
 
@@ -991,16 +987,21 @@ impl Values {
         if self.all.is_empty() || self.actions.is_empty() {
             return None;
         }
-        let t = tau.min(self.kept);
-        let u = tau.min(self.actions_kept);
         Some(ValuesAt {
-            v: &self.all[t * self.len..(t + 1) * self.len],
-            v_step: &self.step,
-            v_extra: (tau - t) as f64,
-            q: &self.actions[u * self.rows..(u + 1) * self.rows],
-            q_step: &self.action_step,
-            q_extra: (tau - u) as f64,
+            v: self.at(tau),
+            q: self.actions_at(tau),
         })
+    }
+
+    /// Q^τ of every Q row, every τ kept.
+    #[inline]
+    fn actions_at(&self, tau: usize) -> Row<'_> {
+        let t = tau.min(self.actions_kept);
+        Row {
+            base: &self.actions[t * self.rows..(t + 1) * self.rows],
+            step: &self.action_step,
+            extra: (tau - t) as f64,
+        }
     }
 
     /// Whether only V^horizon was kept (no V^τ, no Q^τ).
@@ -1011,12 +1012,6 @@ impl Values {
     /// Q^τ of Q row `row` (from [`Values::action_block`]).
     #[inline]
     pub fn action_row(&self, tau: usize, row: usize) -> f64 {
-        let t = tau.min(self.actions_kept);
-        let base = self.actions[t * self.rows + row];
-        if t == tau {
-            base
-        } else {
-            base + (tau - t) as f64 * self.action_step[row]
-        }
+        self.actions_at(tau).get(row)
     }
 }
