@@ -56,8 +56,6 @@ struct Options {
     ranking: Ranking,
     /// `--mutation RATE`: later candidates are mutants of their parents (not irace).
     mutation: Option<f64>,
-    /// `--mutation-changes K`: a mutant's rate is K over its parent's active parameters.
-    mutation_changes: Option<f64>,
     /// `--children MACHINE`: sample children of this parent instead of designing.
     children: Option<String>,
     /// The iteration the children are sampled in (the model updated `iteration − 1` times).
@@ -109,7 +107,6 @@ fn options() -> Options {
         iterations: None,
         ranking: Ranking::Irace,
         mutation: None,
-        mutation_changes: None,
         children: None,
         iteration: 2,
         new: 47,
@@ -143,15 +140,6 @@ fn options() -> Options {
             "--first-test" => o.first_test = numbers(&value()).first().map(|&n| n as usize),
             "--iterations" => o.iterations = numbers(&value()).first().map(|&n| n as usize),
             "--children" => o.children = Some(value()),
-            "--mutation-changes" => {
-                let v = value();
-                o.mutation_changes = match v.parse::<f64>() {
-                    Ok(k) if k > 0.0 => Some(k),
-                    _ => usage(&format!(
-                        "--mutation-changes {v}: expected a positive number"
-                    )),
-                };
-            }
             "--mutation" => {
                 let v = value();
                 o.mutation = match v.parse::<f64>() {
@@ -257,7 +245,6 @@ fn run_designs(o: &Options, space: &Space, simulator: &Simulator) {
             }
             settings.ranking = o.ranking;
             settings.mutation = o.mutation;
-            settings.mutation_changes = o.mutation_changes;
             let (wall, cpu) = (Instant::now(), cpu_seconds());
             let result = match design(space, simulator, &settings, |_| {}) {
                 Ok(r) => r,
@@ -326,9 +313,6 @@ fn variant(o: &Options) -> String {
     }
     if let Some(r) = o.mutation {
         parts.push(format!("mutation {r}"));
-    }
-    if let Some(k) = o.mutation_changes {
-        parts.push(format!("mutation changes {k}"));
     }
     parts.join(", ")
 }

@@ -461,15 +461,6 @@ impl<E: Evaluator> Designer<'_, E> {
                 let c = match self.settings.mutation {
                     None => sample_near(self.space, from, model, &mut self.rng),
                     Some(rate) => {
-                        let rate = match self.settings.mutation_changes {
-                            Some(k) => {
-                                let active = (0..self.space.len())
-                                    .filter(|&i| from.get(i).is_some())
-                                    .count();
-                                (k / active.max(1) as f64).min(1.0)
-                            }
-                            None => rate,
-                        };
                         // A mutant may keep every value; draw again (a bounded number of
                         // times: a one-state parent without numeric parameters has few
                         // neighbours, and a copy is then raced as irace would race it).

@@ -60,10 +60,6 @@ pub struct DesignSettings {
     /// has is drawn from its model with probability `rate`, kept otherwise, and a child equal
     /// to its parent is drawn again); `None`: irace's sampling, every parameter drawn.
     pub mutation: Option<f64>,
-    /// With `mutation`: `Some(k)` makes each mutant's rate k / (its parent's active
-    /// parameters), at most 1, instead of `mutation`'s, so that about k values change whatever
-    /// the parent's size.
-    pub mutation_changes: Option<f64>,
 }
 
 impl DesignSettings {
@@ -89,7 +85,6 @@ impl DesignSettings {
             initial: Vec::new(),
             ranking: Ranking::Irace,
             mutation: None,
-            mutation_changes: None,
         }
     }
 
