@@ -16,7 +16,7 @@ use super::decisions::{DecisionData, DecisionStep, StepOrder};
 use super::likelihood::{
     ln_sum, same_destination, unsupported_action, Context, Likelihood, Unsupported,
 };
-use super::model::ObservationCounts;
+use super::model::{behaviour_kind, ObservationCounts};
 use super::rewards::{memories, Rewards};
 use super::target::Target;
 use crate::episode::Dataset;
@@ -132,8 +132,13 @@ impl Evidence {
             .iter()
             .map(|e| run_index.get(&e.run).copied().unwrap_or(0))
             .collect();
-        let mut observations =
-            ObservationCounts::new(detector, data.machine.len(), data.runs.len());
+        let kinds = data
+            .machine
+            .states()
+            .iter()
+            .map(|s| behaviour_kind(s.behaviour))
+            .collect();
+        let mut observations = ObservationCounts::new(detector, kinds, data.runs.len());
         // The decision steps, written straight into their step-order places.
         let lengths: Vec<usize> = data.episodes.iter().map(|e| e.steps.len()).collect();
         let order = StepOrder::new(&lengths);

@@ -5,7 +5,8 @@
 //! what it sees now and on the mission's reward memory (foraging: whether it carries an object,
 //! which says where it has been): a Markov chain P_s(o' | o, k), fitted as transition frequencies.
 //! Cells seen rarely are shrunk towards coarser fits (α pseudo-counts each):
-//! P_s(o'|o,k) ← P_s(o'|o) ← P_*(o'|o) (pooled over states) ← "stay at o".
+//! P_s(o'|o,k) ← P_s(o'|o) ← P_b(o'|o) (pooled over the states running the same behaviour
+//! module b as s) ← P_*(o'|o) (pooled over states) ← "stay at o".
 //! The memory and the rewards follow the mission's [`RewardDetector`], not the fit.
 //!
 //! The target's own transition probabilities drive the machine state, so the distribution over
@@ -23,7 +24,7 @@
 use std::fmt;
 
 use pfsm_shared::trace::Step;
-use pfsm_shared::{Condition, Ground, Machine, Observation, TransitionDistribution};
+use pfsm_shared::{Behaviour, Condition, Ground, Machine, Observation, TransitionDistribution};
 use sim_hal::RewardDetector;
 
 use super::target::Target;
@@ -129,6 +130,21 @@ pub fn age_classes(steps: &[Step], out: &mut Vec<u8>) {
     }
 }
 
+/// Behaviour modules a state can run.
+const BEHAVIOUR_KINDS: usize = 6;
+
+/// The behaviour module of a state, whatever its parameters (0..[`BEHAVIOUR_KINDS`]).
+pub fn behaviour_kind(behaviour: Behaviour) -> u8 {
+    match behaviour {
+        Behaviour::Exploration { .. } => 0,
+        Behaviour::Stop => 1,
+        Behaviour::Phototaxis => 2,
+        Behaviour::AntiPhototaxis => 3,
+        Behaviour::Attraction { .. } => 4,
+        Behaviour::Repulsion { .. } => 5,
+    }
+}
+
 /// Observation transition counts per run, at the finest resolution.
 ///
 /// A step's context c = (age class, detector memory) is what the next observation is
@@ -137,6 +153,8 @@ pub fn age_classes(steps: &[Step], out: &mut Vec<u8>) {
 pub struct ObservationCounts {
     pub detector: RewardDetector,
     states: usize,
+    /// The behaviour module of each state (a [`behaviour_kind`]).
+    kinds: Vec<u8>,
     memories: usize,
     runs: usize,
     /// [run][s][o][c][o'], o at [`FINE`] resolution.
@@ -151,12 +169,16 @@ pub struct ObservationCounts {
 }
 
 impl ObservationCounts {
-    pub fn new(detector: RewardDetector, states: usize, runs: usize) -> Self {
+    /// Counts for a machine whose states run the behaviour modules `kinds` (one
+    /// [`behaviour_kind`] per state).
+    pub fn new(detector: RewardDetector, kinds: Vec<u8>, runs: usize) -> Self {
         let memories = detector.memories();
         let o = FINE.observations();
+        let states = kinds.len();
         ObservationCounts {
             detector,
             states,
+            kinds,
             memories,
             runs,
             transitions: vec![0.0; runs * states * o * AGES * memories * o],
@@ -237,18 +259,23 @@ impl ObservationCounts {
             }
         }
         let row_of = |s: usize, o: usize, c: usize| ((s * n + o) * c_count + c) * n;
-        // Level 0: pooled over states and contexts, shrunk towards staying.
-        let mut p_pooled = vec![0.0; n * n];
-        for o in 0..n {
+        // The counts from o of the states `keep` accepts, summed over every context.
+        let summed = |o: usize, keep: &dyn Fn(usize) -> bool| -> Vec<f64> {
             let mut row = vec![0.0; n];
-            for s in 0..self.states {
+            for s in (0..self.states).filter(|&s| keep(s)) {
                 for c in 0..c_count {
                     let from = row_of(s, o, c);
-                    for o2 in 0..n {
-                        row[o2] += counts[from + o2];
+                    for (r, &v) in row.iter_mut().zip(&counts[from..from + n]) {
+                        *r += v;
                     }
                 }
             }
+            row
+        };
+        // Level 0: pooled over states and contexts, shrunk towards staying.
+        let mut p_pooled = vec![0.0; n * n];
+        for o in 0..n {
+            let row = summed(o, &|_| true);
             let total: f64 = row.iter().sum();
             for o2 in 0..n {
                 let stay = if o2 == o { SHRINKAGE } else { 0.0 };
@@ -262,6 +289,17 @@ impl ObservationCounts {
                 .map(|(&c, &p)| (c + SHRINKAGE * p) / (total + SHRINKAGE))
                 .collect()
         };
+        // Level 1: pooled over the states of each behaviour module, shrunk towards level 0: a
+        // state the robots rarely ran borrows what the same behaviour did elsewhere in the
+        // machine, not what the machine's most frequent behaviour did.
+        let mut p_kind = vec![0.0; BEHAVIOUR_KINDS * n * n];
+        for kind in 0..BEHAVIOUR_KINDS {
+            for o in 0..n {
+                let row = summed(o, &|s| self.kinds[s] as usize == kind);
+                let shrunk = shrink(&row, &p_pooled[o * n..(o + 1) * n]);
+                p_kind[(kind * n + o) * n..(kind * n + o + 1) * n].copy_from_slice(&shrunk);
+            }
+        }
         let ageing: Vec<f64> = self
             .ageing
             .iter()
@@ -272,19 +310,14 @@ impl ObservationCounts {
             .collect();
         let mut successors = Vec::with_capacity(self.states * n * c_count);
         for s in 0..self.states {
+            let kind = self.kinds[s] as usize;
             for o in 0..n {
-                let prior = &p_pooled[o * n..(o + 1) * n];
-                // Level 1: the state, every context.
-                let mut state_row = vec![0.0; n];
-                for c in 0..c_count {
-                    let from = row_of(s, o, c);
-                    for o2 in 0..n {
-                        state_row[o2] += counts[from + o2];
-                    }
-                }
+                let prior = &p_kind[(kind * n + o) * n..(kind * n + o + 1) * n];
+                // Level 2: the state, every context.
+                let state_row = summed(o, &|t| t == s);
                 let p_state = shrink(&state_row, prior);
                 for age in 0..AGES {
-                    // Level 2: the state and the age class, every memory.
+                    // Level 3: the state and the age class, every memory.
                     let mut age_row = vec![0.0; n];
                     for k in 0..k_count {
                         let from = row_of(s, o, age * k_count + k);
@@ -295,7 +328,7 @@ impl ObservationCounts {
                     let p_age = shrink(&age_row, &p_state);
                     for k in 0..k_count {
                         let from = row_of(s, o, age * k_count + k);
-                        // Level 3: the state, age class and memory.
+                        // Level 4: the state, age class and memory.
                         let p = if age < MEMORY_AGES {
                             shrink(&counts[from..from + n], &p_age)
                         } else {
@@ -434,7 +467,8 @@ impl Plan {
 
     /// The behaviour machine's own plan. A state of it that the machine can reach but the robots
     /// never did (a transition too rare to fire in the data) follows the chain pooled over the
-    /// executed states, the fit's prior for a state without data: its share of the expected
+    /// executed states of its behaviour module (over all executed states if none ran it), the
+    /// fit's prior for a state without data: its share of the expected
     /// reward is that of a state the data say is rarely reached, and refusing the behaviour
     /// would leave every target of these data without a model estimate.
     pub fn for_behaviour(behaviour: &Target, model: &ObservationModel) -> Plan {
