@@ -16,7 +16,7 @@ use super::decisions::{DecisionData, DecisionStep, StepOrder};
 use super::likelihood::{
     ln_sum, same_destination, unsupported_action, Context, Likelihood, Unsupported,
 };
-use super::model::{behaviour_kind, ObservationCounts};
+use super::model::ObservationCounts;
 use super::rewards::{memories, Rewards};
 use super::target::Target;
 use crate::episode::Dataset;
@@ -136,7 +136,7 @@ impl Evidence {
             .machine
             .states()
             .iter()
-            .map(|s| behaviour_kind(s.behaviour))
+            .map(|s| s.behaviour.id())
             .collect();
         let mut observations = ObservationCounts::new(detector, kinds, data.runs.len());
         // The decision steps, written straight into their step-order places.

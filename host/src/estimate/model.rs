@@ -130,21 +130,6 @@ pub fn age_classes(steps: &[Step], out: &mut Vec<u8>) {
     }
 }
 
-/// Behaviour modules a state can run.
-const BEHAVIOUR_KINDS: usize = 6;
-
-/// The behaviour module of a state, whatever its parameters (0..[`BEHAVIOUR_KINDS`]).
-pub fn behaviour_kind(behaviour: Behaviour) -> u8 {
-    match behaviour {
-        Behaviour::Exploration { .. } => 0,
-        Behaviour::Stop => 1,
-        Behaviour::Phototaxis => 2,
-        Behaviour::AntiPhototaxis => 3,
-        Behaviour::Attraction { .. } => 4,
-        Behaviour::Repulsion { .. } => 5,
-    }
-}
-
 /// Observation transition counts per run, at the finest resolution.
 ///
 /// A step's context c = (age class, detector memory) is what the next observation is
@@ -153,7 +138,7 @@ pub fn behaviour_kind(behaviour: Behaviour) -> u8 {
 pub struct ObservationCounts {
     pub detector: RewardDetector,
     states: usize,
-    /// The behaviour module of each state (a [`behaviour_kind`]).
+    /// The behaviour module of each state (AutoMoDe's module id, [`Behaviour::id`]).
     kinds: Vec<u8>,
     memories: usize,
     runs: usize,
@@ -170,7 +155,7 @@ pub struct ObservationCounts {
 
 impl ObservationCounts {
     /// Counts for a machine whose states run the behaviour modules `kinds` (one
-    /// [`behaviour_kind`] per state).
+    /// [`Behaviour::id`] per state).
     pub fn new(detector: RewardDetector, kinds: Vec<u8>, runs: usize) -> Self {
         let memories = detector.memories();
         let o = FINE.observations();
@@ -292,8 +277,9 @@ impl ObservationCounts {
         // Level 1: pooled over the states of each behaviour module, shrunk towards level 0: a
         // state the robots rarely ran borrows what the same behaviour did elsewhere in the
         // machine, not what the machine's most frequent behaviour did.
-        let mut p_kind = vec![0.0; BEHAVIOUR_KINDS * n * n];
-        for kind in 0..BEHAVIOUR_KINDS {
+        let kinds = Behaviour::COUNT as usize;
+        let mut p_kind = vec![0.0; kinds * n * n];
+        for kind in 0..kinds {
             for o in 0..n {
                 let row = summed(o, &|s| self.kinds[s] as usize == kind);
                 let shrunk = shrink(&row, &p_pooled[o * n..(o + 1) * n]);
