@@ -167,9 +167,17 @@ fn values_lists_each_state() {
     assert_eq!(v["states"][0]["value"], 1.5);
     assert_eq!(v["states"][1]["proportional_value"], 0.75);
     assert_eq!(v["states"][0]["fired"][0], 2);
+    assert_eq!(v["states"][0]["visits"], 5);
+    assert_eq!(v["states"][0]["mean_visit"], 2.4);
+    assert_eq!(v["states"][1]["mean_visit"], 2.0);
     let (code, out, _) = pfsm(&["values", d]);
     assert_eq!(code, 0);
     assert!(out.contains("0.0→S1: 2"), "{out}");
+    let s0 = out
+        .lines()
+        .find(|l| l.starts_with("S0 "))
+        .expect("a row for S0");
+    assert!(s0.split_whitespace().any(|w| w == "2.4"), "{out}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

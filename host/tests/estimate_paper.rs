@@ -37,6 +37,11 @@ fn behaviour_values_follow_algorithm_1() {
     assert_eq!(v[0].time_share, 12.0 / 16.0);
     assert_eq!(v[0].fired, vec![2]);
     assert_eq!(v[1].fired, vec![1]);
+    // Visits: S0 the four starts and S1's one return, S1 the two firings of 0.0; 12 and 4 steps.
+    assert_eq!((v[0].visits, v[0].steps), (5, 12));
+    assert_eq!((v[1].visits, v[1].steps), (2, 4));
+    assert_eq!(v[0].mean_visit(), Some(2.4));
+    assert_eq!(v[1].mean_visit(), Some(2.0));
 }
 
 #[test]

@@ -39,12 +39,17 @@ pub struct StateValuesReport {
     pub proportional_value: Option<f64>,
     /// How often each of its transitions fired.
     pub fired: Vec<u32>,
+    /// Visits (episodes starting in it and transitions fired into it) and mean steps per
+    /// visit (`null`: never visited).
+    pub visits: u64,
+    pub mean_visit: Option<f64>,
     /// The estimated score of the machine without it.
     pub score_without: Option<f64>,
 }
 
-/// Per state: episodes visiting it, time share, V_b and V_bp (the paper's Algorithm 1), how
-/// often each transition fired, and the estimated score of the machine without it.
+/// Per state: episodes visiting it, time share, mean steps per visit, V_b and V_bp (the paper's
+/// Algorithm 1), how often each transition fired, and the estimated score of the machine
+/// without it.
 #[derive(Debug, clap::Args)]
 pub struct ValuesArgs {
     #[command(flatten)]
@@ -90,6 +95,8 @@ pub fn run(args: ValuesArgs) -> Result<i32> {
                     value: v.value,
                     proportional_value: v.proportional,
                     fired: v.fired.clone(),
+                    visits: v.visits,
+                    mean_visit: v.mean_visit(),
                     score_without: without(v.state),
                 })
                 .collect(),
@@ -102,11 +109,12 @@ pub fn run(args: ValuesArgs) -> Result<i32> {
     write_rewards(&mut out, &evidence.rewards);
     let _ = writeln!(
         out,
-        "\n{:<6} {:<15} {:>8} {:>10} {:>10} {:>10} {:>10}  fired (per transition)",
+        "\n{:<6} {:<15} {:>8} {:>10} {:>7} {:>10} {:>10} {:>10}  fired (per transition)",
         "state",
         "behaviour",
         "episodes",
         "time",
+        "visit",
         "V_b",
         "V_bp",
         format!("without:{}", args.estimator.name())
@@ -122,11 +130,13 @@ pub fn run(args: ValuesArgs) -> Result<i32> {
             .collect();
         let _ = writeln!(
             out,
-            "S{:<5} {:<15} {:>8} {:>9.1}% {:>10} {:>10} {:>10}  {}",
+            "S{:<5} {:<15} {:>8} {:>9.1}% {:>7} {:>10} {:>10} {:>10}  {}",
             v.state,
             state.behaviour.name(),
             v.episodes,
             100.0 * v.time_share,
+            v.mean_visit()
+                .map_or("-".to_string(), |m| format!("{m:.1}")),
             option(v.value),
             option(v.proportional),
             option(without(v.state)),

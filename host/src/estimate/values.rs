@@ -19,11 +19,38 @@ pub struct StateValues {
     pub proportional: Option<f64>,
     /// How often each of the state's transitions fired, in the state's order.
     pub fired: Vec<u32>,
+    /// Visits: episodes that start in the state, and transitions fired into it.
+    pub visits: u64,
+    /// Steps in the state over all episodes.
+    pub steps: u64,
+}
+
+impl StateValues {
+    /// Mean steps per visit (`None`: never visited). A machine that switches state nearly every
+    /// step shows what its behaviours do only over short visits, and a change that makes the
+    /// visits long asks the data about motion they never saw (`docs/reproduce.md`).
+    pub fn mean_visit(&self) -> Option<f64> {
+        (self.visits > 0).then(|| self.steps as f64 / self.visits as f64)
+    }
 }
 
 /// Per-state values of the behaviour machine, state 0 first.
 pub fn behaviour_values(evidence: &Evidence) -> Vec<StateValues> {
     let total_steps: f64 = evidence.episodes.iter().map(|e| f64::from(e.steps)).sum();
+    let machine = &evidence.behaviour;
+    let mut visits = vec![0u64; machine.len()];
+    for e in &evidence.episodes {
+        for (s, first) in e.first_visit.iter().enumerate().take(machine.len()) {
+            if *first == Some(0) {
+                visits[s] += 1;
+            }
+        }
+        for (u, state) in machine.states().iter().enumerate() {
+            for (t, transition) in state.transitions.iter().enumerate() {
+                visits[transition.destination as usize] += u64::from(e.fired[u][t]);
+            }
+        }
+    }
     evidence
         .behaviour
         .states()
@@ -46,6 +73,11 @@ pub fn behaviour_values(evidence: &Evidence) -> Vec<StateValues> {
                 time += f64::from(e.time_in[s]);
             }
             let mean = |sum: f64| (episodes > 0).then(|| sum / episodes as f64);
+            let steps: u64 = evidence
+                .episodes
+                .iter()
+                .map(|e| u64::from(e.time_in[s]))
+                .sum();
             StateValues {
                 state: s as u8,
                 episodes,
@@ -53,6 +85,8 @@ pub fn behaviour_values(evidence: &Evidence) -> Vec<StateValues> {
                 value: mean(g),
                 proportional: mean(gp),
                 fired,
+                visits: visits[s],
+                steps,
             }
         })
         .collect()
