@@ -39,9 +39,9 @@ pub struct StateValuesReport {
     pub proportional_value: Option<f64>,
     /// How often each of its transitions fired.
     pub fired: Vec<u32>,
-    /// Visits (episodes starting in it and transitions fired into it) and mean steps per
-    /// visit (`null`: never visited).
+    /// Visits: episodes starting in it and transitions fired into it.
     pub visits: u64,
+    /// Mean steps per visit (`null`: never visited).
     pub mean_visit: Option<f64>,
     /// The estimated score of the machine without it.
     pub score_without: Option<f64>,
