@@ -279,7 +279,8 @@ impl ObservationCounts {
         // machine, not what the machine's most frequent behaviour did.
         let kinds = Behaviour::COUNT as usize;
         let mut p_kind = vec![0.0; kinds * n * n];
-        for kind in 0..kinds {
+        // Only the modules some state runs: the others' rows are never read.
+        for kind in (0..kinds).filter(|&k| self.kinds.contains(&(k as u8))) {
             for o in 0..n {
                 let row = summed(o, &|s| self.kinds[s] as usize == kind);
                 let shrunk = shrink(&row, &p_pooled[o * n..(o + 1) * n]);

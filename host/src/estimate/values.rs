@@ -37,59 +37,49 @@ impl StateValues {
 /// Per-state values of the behaviour machine, state 0 first.
 pub fn behaviour_values(evidence: &Evidence) -> Vec<StateValues> {
     let total_steps: f64 = evidence.episodes.iter().map(|e| f64::from(e.steps)).sum();
-    let machine = &evidence.behaviour;
-    let mut visits = vec![0u64; machine.len()];
-    for e in &evidence.episodes {
-        for (s, first) in e.first_visit.iter().enumerate().take(machine.len()) {
-            if *first == Some(0) {
-                visits[s] += 1;
-            }
-        }
-        for (u, state) in machine.states().iter().enumerate() {
-            for (t, transition) in state.transitions.iter().enumerate() {
-                visits[transition.destination as usize] += u64::from(e.fired[u][t]);
-            }
-        }
-    }
-    evidence
-        .behaviour
-        .states()
+    let states = evidence.behaviour.states();
+    let mut values: Vec<StateValues> = states
         .iter()
         .enumerate()
         .map(|(s, state)| {
             let mut episodes = 0usize;
-            let (mut g, mut gp, mut time) = (0.0, 0.0, 0.0);
+            let (mut g, mut gp) = (0.0, 0.0);
+            let (mut starts, mut steps) = (0u64, 0u64);
             let mut fired = vec![0u32; state.transitions.len()];
             for e in &evidence.episodes {
                 for (count, f) in fired.iter_mut().zip(e.fired[s]) {
                     *count += f;
                 }
-                if e.first_visit[s].is_none() {
+                let Some(first) = e.first_visit[s] else {
                     continue;
-                }
+                };
                 episodes += 1;
+                starts += u64::from(first == 0);
                 g += e.reward;
                 gp += proportional_return(e.reward, e.time_in[s], e.steps);
-                time += f64::from(e.time_in[s]);
+                steps += u64::from(e.time_in[s]);
             }
             let mean = |sum: f64| (episodes > 0).then(|| sum / episodes as f64);
-            let steps: u64 = evidence
-                .episodes
-                .iter()
-                .map(|e| u64::from(e.time_in[s]))
-                .sum();
             StateValues {
                 state: s as u8,
                 episodes,
-                time_share: time / total_steps,
+                time_share: steps as f64 / total_steps,
                 value: mean(g),
                 proportional: mean(gp),
                 fired,
-                visits: visits[s],
+                visits: starts,
                 steps,
             }
         })
-        .collect()
+        .collect();
+    // Besides the episodes that start in a state, its visits are the firings into it.
+    for (u, state) in states.iter().enumerate() {
+        for (t, transition) in state.transitions.iter().enumerate() {
+            let n = u64::from(values[u].fired[t]);
+            values[transition.destination as usize].visits += n;
+        }
+    }
+    values
 }
 
 /// GP(s; e) = G_T · k_s / T.
