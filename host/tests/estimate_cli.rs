@@ -101,6 +101,67 @@ fn an_unsupported_target_exits_1_and_says_where() {
 }
 
 #[test]
+fn estimate_says_when_the_target_stretches_visits_past_the_data() {
+    let dir = dumps("stretch");
+    let d = dir.to_str().unwrap();
+    let (code, out, err) = pfsm(&["estimate", d, "--set", "0.0.p=0.05", "--resamples", "0"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("note: the target stays in state 0 far longer per visit"),
+        "{out}"
+    );
+    let (code, out, err) = pfsm(&[
+        "estimate",
+        d,
+        "--set",
+        "0.0.p=0.05",
+        "--resamples",
+        "0",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["extrapolation"]["state"], 0);
+    assert_eq!(v["visits"][0]["extrapolates"], true);
+    assert_eq!(v["visits"][1]["stretch"], 1.0);
+    let stretch = v["visits"][0]["stretch"].as_f64().unwrap();
+    assert!((stretch - 10.0).abs() < 1e-9, "{stretch}");
+    // A mild change: no note, no extrapolation field.
+    let (code, out, _) = pfsm(&["estimate", d, "--set", "0.0.p=0.25", "--resamples", "0"]);
+    assert_eq!(code, 0);
+    assert!(!out.contains("far longer per visit"), "{out}");
+    let (_, out, _) = pfsm(&[
+        "estimate",
+        d,
+        "--set",
+        "0.0.p=0.25",
+        "--resamples",
+        "0",
+        "--json",
+    ]);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert!(v.get("extrapolation").is_none(), "{out}");
+    // Removing S1 leaves S0 with no exit: the target never leaves it.
+    let (_, out, _) = pfsm(&[
+        "estimate",
+        d,
+        "--remove-state",
+        "1",
+        "--resamples",
+        "0",
+        "--json",
+    ]);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["extrapolation"]["state"], 0);
+    assert!(v["extrapolation"]["target_visit"].is_null(), "{out}");
+    let (_, out, _) = pfsm(&["estimate", d, "--remove-state", "1", "--resamples", "0"]);
+    assert!(
+        out.contains("the target never leaves it where the data were"),
+        "{out}"
+    );
+}
+
+#[test]
 fn bad_requests_are_clear_errors() {
     let dir = dumps("errors");
     let d = dir.to_str().unwrap();

@@ -14,7 +14,7 @@ use crate::episode::{self, Dataset};
 use crate::estimate::{
     evaluate, intervals, Change, EstimateInterval, Estimation, Estimator, Evidence,
     IntervalSettings, Likelihood, ModelResampling, Modification, Rewards, ScoreEstimate, Setting,
-    StructuralError, Target,
+    StructuralError, Target, VisitStretch,
 };
 use crate::ope::{Diagnostics, Estimate, Evaluation};
 
@@ -58,9 +58,66 @@ pub struct EstimateReport {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub structural: Option<StructuralReport>,
     pub states: Vec<StateReport>,
+    /// Per behaviour state the target keeps and the data visit: how much longer the target's
+    /// visits last than the data's (`estimate::stretch`).
+    pub visits: Vec<VisitReport>,
+    /// The state stretched most, when its stretch is above the extrapolation threshold.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub extrapolation: Option<VisitReport>,
     /// Target states never visited in the behaviour data.
     pub skipped_states: Vec<u8>,
     pub analyzer: AnalyzerReport,
+}
+
+/// One state's visits in the data and under the target.
+#[derive(Clone, Debug, Serialize)]
+pub struct VisitReport {
+    /// The behaviour state.
+    pub state: u8,
+    /// Visits in the data.
+    pub visits: u64,
+    /// Mean steps per visit in the data.
+    pub data_visit: f64,
+    /// Expected steps per visit under the target; `null` when the target never leaves the
+    /// state where the data were.
+    pub target_visit: Option<f64>,
+    /// The stretch ℓ_b / ℓ_π; `null` when the target never leaves.
+    pub stretch: Option<f64>,
+    /// Whether the stretch is above the extrapolation threshold.
+    pub extrapolates: bool,
+}
+
+impl VisitReport {
+    fn new(s: &VisitStretch) -> VisitReport {
+        let finite = |x: f64| x.is_finite().then_some(x);
+        VisitReport {
+            state: s.state,
+            visits: s.visits,
+            data_visit: s.data_visit,
+            target_visit: finite(s.target_visit()),
+            stretch: finite(s.factor),
+            extrapolates: s.extrapolates(),
+        }
+    }
+}
+
+/// The note that the target's visits to a state are far longer than the data's.
+pub fn extrapolation_note(s: &VisitStretch) -> String {
+    let under = if s.factor.is_finite() {
+        format!(
+            "about {:.1} under the target (x{:.1})",
+            s.target_visit(),
+            s.factor
+        )
+    } else {
+        "the target never leaves it where the data were".to_owned()
+    };
+    format!(
+        "the target stays in state {} far longer per visit than the data's robots did ({:.1} \
+         steps per visit in the data, {under}): the model and the doubly robust estimators \
+         extrapolate its behaviour beyond the visits the data hold, where errors are largest",
+        s.state, s.data_visit
+    )
 }
 
 /// The model's interval once its structural error is added (`estimate::structural`).
@@ -222,6 +279,9 @@ pub fn run(args: EstimateArgs) -> Result<i32> {
     let range = sim_hal::Mission::of(data.mission.mission).score.range();
     let structural = structural_report(calibration.as_ref(), &target, &e, bounds.as_ref(), range);
     let analyzer = crate::cli::analyzer::estimate(&data, &target);
+    let stretches = crate::estimate::visit_stretch(&evidence, &target);
+    let extrapolation =
+        crate::estimate::stretch::longest(&stretches).filter(VisitStretch::extrapolates);
     if args.data.json {
         let (analyzer_rows, analyzer_report) = analyzer_reports(&analyzer);
         let report = EstimateReport {
@@ -242,6 +302,8 @@ pub fn run(args: EstimateArgs) -> Result<i32> {
             intervals_undefined: bounds.as_ref().and_then(|b| b.as_ref().err().cloned()),
             structural,
             states: StateReport::all(&e),
+            visits: stretches.iter().map(VisitReport::new).collect(),
+            extrapolation: extrapolation.as_ref().map(VisitReport::new),
             skipped_states: e.skipped_states.clone(),
             analyzer: analyzer_report,
         };
@@ -257,6 +319,9 @@ pub fn run(args: EstimateArgs) -> Result<i32> {
         let _ = writeln!(out, "likelihood {}", args.likelihood);
         for u in &target.unobservable {
             let _ = writeln!(out, "note: {u}");
+        }
+        if let Some(s) = &extrapolation {
+            let _ = writeln!(out, "note: {}", extrapolation_note(s));
         }
         if let Err(u) = &e.support {
             let _ = writeln!(

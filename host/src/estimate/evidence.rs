@@ -298,6 +298,25 @@ impl Evidence {
         Ok(())
     }
 
+    /// Every distinct context with the number of steps the data hold in it, in the order of
+    /// their first occurrence.
+    pub fn context_counts(&self) -> Vec<(Context, u64)> {
+        let mut per_key = vec![0u64; self.keys.len()];
+        for &(k, count) in &self.counts {
+            per_key[k as usize] += u64::from(count);
+        }
+        let mut out: Vec<(Context, u64)> = Vec::new();
+        let mut index = std::collections::HashMap::new();
+        for (&(context, _), count) in self.keys.iter().zip(per_key) {
+            let i = *index.entry(context).or_insert_with(|| {
+                out.push((context, 0));
+                out.len() - 1
+            });
+            out[i].1 += count;
+        }
+        out
+    }
+
     /// Number of distinct (context, action) keys.
     pub fn keys_len(&self) -> usize {
         self.keys.len()

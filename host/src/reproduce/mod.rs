@@ -313,7 +313,16 @@ pub fn estimate_cases(
                     model: settings.model_resampling,
                 }),
             );
-            cases.push(results::Case::new(m, estimates));
+            let stretch = crate::estimate::Target::new(&evidence.behaviour, &m.modification)
+                .ok()
+                .and_then(|t| {
+                    crate::estimate::stretch::longest(&crate::estimate::visit_stretch(
+                        &evidence, &t,
+                    ))
+                });
+            let mut case = results::Case::new(m, estimates);
+            case.stretch = stretch;
+            cases.push(case);
         }
         progress.tick();
     }

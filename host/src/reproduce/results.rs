@@ -21,6 +21,7 @@ use super::subjects::Subject;
 use super::ReproduceError;
 use crate::campaign::{summarise, Summary};
 use crate::csv_text::CsvText;
+use crate::estimate::stretch::VisitStretch;
 use crate::estimate::structural::{clamp, widen, CalibrationCase, Change, StructuralError};
 use crate::report::{BoxPlot, Group, Panel};
 use crate::stats::{friedman, spearman};
@@ -43,6 +44,9 @@ pub struct Case {
     /// The model's interval with its structural error (see [`structural`]), where the model
     /// has a bootstrap interval and a calibration exists.
     pub structural_interval: Option<(f64, f64)>,
+    /// The state whose visits the target stretches most over the data's
+    /// ([`crate::estimate::stretch`]); `None` when no state is stretched.
+    pub stretch: Option<VisitStretch>,
 }
 
 impl Case {
@@ -54,6 +58,7 @@ impl Case {
             errors: vec![None; estimates.len()],
             covered: vec![None; estimates.len()],
             structural_interval: None,
+            stretch: None,
             estimates,
         }
     }
@@ -822,6 +827,8 @@ impl Report {
         }
         header.push("Model_structural_lo".into());
         header.push("Model_structural_hi".into());
+        header.push("stretch_state".into());
+        header.push("stretch".into());
         header.push("machine".into());
         let mut csv = CsvText::new(&header);
         let text = |x: Option<f64>| x.map(|v| v.to_string()).unwrap_or_default();
@@ -849,6 +856,8 @@ impl Report {
             }
             row.push(text(c.structural_interval.map(|i| i.0)));
             row.push(text(c.structural_interval.map(|i| i.1)));
+            row.push(c.stretch.map(|s| s.state.to_string()).unwrap_or_default());
+            row.push(text(c.stretch.map(|s| s.factor)));
             row.push(m.machine.to_string());
             csv.row(&row);
         }
