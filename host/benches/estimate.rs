@@ -23,6 +23,7 @@ use std::time::{Duration, Instant};
 
 use pfsm_host::episode::DatasetBuilder;
 use pfsm_host::estimate::model::{Plan, Resolution};
+use pfsm_host::estimate::world::{self, World};
 use pfsm_host::estimate::{
     estimate, evaluate, intervals, Evidence, IntervalSettings, Likelihood, ModelResampling,
     Modification, Setting, Target,
@@ -188,6 +189,24 @@ fn main() {
     let simulated = builder.finish().unwrap();
     let evidence = Evidence::new(&simulated);
     per_target("simulated canonical", &evidence, &targets_of(&canonical));
+
+    // With the world: each behaviour run alone, once per data set, then the same targets.
+    for (name, data, targets) in [
+        ("synthetic 4-state", &data, targets.clone()),
+        ("simulated canonical", &simulated, targets_of(&canonical)),
+    ] {
+        let start = Instant::now();
+        let world = World::simulate(data, world::SEED).unwrap();
+        println!(
+            "{name}: the world ({} behaviour states alone, {} runs each) {:.1} ms, once per data set",
+            world.alone.len(),
+            world::RUNS,
+            ms(start.elapsed())
+        );
+        let mut evidence = Evidence::new(data);
+        evidence.world = Some(world);
+        per_target(&format!("{name}, with the world"), &evidence, &targets);
+    }
 }
 
 fn targets_of(machine: &Machine) -> Vec<Target> {

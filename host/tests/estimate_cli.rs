@@ -162,6 +162,35 @@ fn estimate_says_when_the_target_stretches_visits_past_the_data() {
 }
 
 #[test]
+fn the_world_is_simulated_unless_asked_for_the_traces_alone() {
+    let dir = dumps("world");
+    let d = dir.to_str().unwrap();
+    let model = |world: &str| -> f64 {
+        let (code, out, err) = pfsm(&[
+            "estimate",
+            d,
+            "--remove-state",
+            "1",
+            "--resamples",
+            "0",
+            "--json",
+            "--world",
+            world,
+        ]);
+        assert_eq!(code, 0, "{err}");
+        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        let e = v["estimates"].as_array().unwrap();
+        let m = e.iter().find(|e| e["estimator"] == "model").unwrap();
+        m["score"].as_f64().unwrap()
+    };
+    // S0 without its only exit: the simulated exploration alone moves the model's estimate.
+    assert_ne!(model("simulated"), model("traces"));
+    let (code, _, err) = pfsm(&["estimate", d, "--remove-state", "1", "--world", "dreamt"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("invalid value 'dreamt' for '--world"), "{err}");
+}
+
+#[test]
 fn bad_requests_are_clear_errors() {
     let dir = dumps("errors");
     let d = dir.to_str().unwrap();

@@ -11,6 +11,7 @@ use super::json::{
     UnsupportedReport,
 };
 use crate::episode::{self, Dataset};
+use crate::estimate::world::{World, WorldSource};
 use crate::estimate::{
     evaluate, intervals, Change, EstimateInterval, Estimation, Estimator, Evidence,
     IntervalSettings, Likelihood, ModelResampling, Modification, Rewards, ScoreEstimate, Setting,
@@ -27,6 +28,20 @@ pub struct DataArgs {
     /// Machine-readable output.
     #[arg(long)]
     pub json: bool,
+    /// What the model knows of long visits besides the traces: `simulated` also runs each
+    /// behaviour state alone in the simulated arena of the data's mission (4 runs each), for the
+    /// states a target keeps its robots in far longer than the data did; `traces`, nothing else.
+    #[arg(long, value_enum, default_value_t = WorldSource::Simulated)]
+    pub world: WorldSource,
+}
+
+/// The data condensed for the estimators, with the world `args` asks for.
+pub fn evidence(args: &DataArgs, data: &Dataset) -> Result<Evidence> {
+    let mut evidence = Evidence::new(data);
+    evidence.world = World::of(data, args.world).map_err(|e| {
+        anyhow::anyhow!("{e} (`--world traces` estimates from the traces alone)")
+    })?;
+    Ok(evidence)
 }
 
 /// `pfsm estimate --json`: the data read, the target, every estimate (the analyzer port's rows
@@ -269,7 +284,7 @@ pub fn run(args: EstimateArgs) -> Result<i32> {
         bail!("--level {} is not between 0 and 1", args.interval.level);
     }
     let target = Target::new(&data.machine, &modification)?;
-    let evidence = Evidence::new(&data);
+    let evidence = evidence(&args.data, &data)?;
     let e = evaluate(&evidence, &target, args.likelihood);
     // With one run there is nothing to resample: the intervals say so.
     let bounds = args.interval.settings().map(|settings| {

@@ -8,7 +8,7 @@ use serde::Serialize;
 use super::estimate::{load, score_line, write_data, DataArgs};
 use super::json::{DataReport, ScoreReport, UnsupportedReport};
 use super::named;
-use crate::estimate::{prune, Evidence, Likelihood};
+use crate::estimate::{prune, Likelihood};
 use crate::estimator::Estimator;
 
 /// `pfsm prune --json`: the data read and every removal, best first.
@@ -58,7 +58,7 @@ pub struct PruneArgs {
 /// Runs `pfsm prune`.
 pub fn run(args: PruneArgs) -> Result<i32> {
     let data = load(&args.data)?;
-    let evidence = Evidence::new(&data);
+    let evidence = crate::cli::estimate::evidence(&args.data, &data)?;
     let removals = prune(&evidence, args.likelihood, args.estimator);
     if args.data.json {
         let report = PruneReport {

@@ -10,6 +10,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use crate::cli::estimate::ModelBootstrap;
 use crate::cli::mission::MissionChoice;
+use crate::estimate::world::WorldSource;
 use crate::estimate::StructuralError;
 use crate::reproduce::{self, Progress, Settings};
 
@@ -50,6 +51,10 @@ pub struct Args {
     /// How the intervals' resamples recompute the model estimate (see `pfsm estimate --help`).
     #[arg(long, value_enum, default_value_t = ModelBootstrap::Linear)]
     pub model_bootstrap: ModelBootstrap,
+    /// What the model knows of long visits besides the behaviour traces (see `pfsm estimate
+    /// --help`): `simulated` runs each behaviour alone; `traces`, nothing else.
+    #[arg(long, value_enum, default_value_t = WorldSource::Simulated)]
+    pub world: WorldSource,
     /// Give the model's intervals the structural error of this calibration (a
     /// `structural-error.json` of another reproduction) instead of fitting it on this
     /// reproduction's other machines.
@@ -113,6 +118,7 @@ pub fn run(args: Args) -> Result<i32> {
             earlier,
             &args.out,
             args.model_bootstrap.into(),
+            args.world,
             structural_error,
             &bars,
         )?;
@@ -130,6 +136,7 @@ pub fn run(args: Args) -> Result<i32> {
     s.fsms = args.fsms;
     s.jobs = args.jobs;
     s.model_resampling = args.model_bootstrap.into();
+    s.world = args.world;
     s.structural_error = structural_error;
     if let Some(v) = args.behaviour_runs {
         s.behaviour_runs = v;

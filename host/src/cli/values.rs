@@ -9,7 +9,7 @@ use serde::Serialize;
 use super::estimate::{load, write_data, write_rewards, DataArgs};
 use super::json::{DataReport, RewardsReport};
 use super::named;
-use crate::estimate::{behaviour_values, prune, Evidence, Likelihood};
+use crate::estimate::{behaviour_values, prune, Likelihood};
 use crate::estimator::Estimator;
 use crate::report::OccupancyPlot;
 
@@ -66,7 +66,7 @@ pub struct ValuesArgs {
 /// Runs `pfsm values`.
 pub fn run(args: ValuesArgs) -> Result<i32> {
     let data = load(&args.data)?;
-    let evidence = Evidence::new(&data);
+    let evidence = crate::cli::estimate::evidence(&args.data, &data)?;
     let values = behaviour_values(&evidence);
     let removals = prune(&evidence, Likelihood::Exact, args.estimator);
     let without = |state: u8| -> Option<f64> {

@@ -15,7 +15,7 @@
 
 use super::decisions::{ControlVariates, DecisionEstimates, DecisionSums};
 use super::evidence::{Evidence, KeyProbabilities};
-use super::model::{ModelError, ObservationModel, Plan, Resolution, Values};
+use super::model::{ModelError, ObservationCounts, ObservationModel, Plan, Resolution, Values};
 use super::target::Target;
 
 /// What the model and DR compute for the behaviour machine itself (the reference of the
@@ -63,6 +63,10 @@ pub(crate) struct Parts {
     pub target_sums: DecisionSums,
     /// The target's plan, when the model can follow it.
     pub plan: Option<Plan>,
+    /// The counts the target's chain is fitted from, when they are not the data's alone: the
+    /// data's joined by the behaviours run alone for the states the target stretches
+    /// ([`super::world`]).
+    pub target_counts: Option<ObservationCounts>,
 }
 
 /// Why one of these estimators gives no number.
@@ -210,9 +214,16 @@ pub fn beyond(evidence: &Evidence, target: &Target, p: &KeyProbabilities) -> Bey
             parts: None,
         };
     }
-    let model = &reference.model;
-    let plan = Plan::new(target, model, &evidence.observations.executed);
+    // With a world of behaviours run alone, the states the target stretches follow a chain
+    // that joins those runs ([`super::world`]); the behaviour's reference keeps the data's.
     let all: Vec<usize> = (0..evidence.decisions.runs).collect();
+    let target_counts = evidence.world.as_ref().and_then(|world| {
+        let stretches = super::stretch::visit_stretch(evidence, target);
+        world.join(&evidence.observations, &stretches)
+    });
+    let joined = target_counts.as_ref().map(|c| c.fit(&all, resolution));
+    let model = joined.as_ref().unwrap_or(&reference.model);
+    let plan = Plan::new(target, model, &evidence.observations.executed);
     let n: f64 = reference.episodes.iter().sum();
     let (sums, model_estimate, plan) = match plan {
         Ok(plan) => {
@@ -262,6 +273,7 @@ pub fn beyond(evidence: &Evidence, target: &Target, p: &KeyProbabilities) -> Bey
             resolution,
             target_sums: sums,
             plan,
+            target_counts,
         }),
     }
 }
@@ -284,18 +296,36 @@ fn model_score(naive: f64, n_bar: f64, target: f64, behaviour: f64, scale: f64) 
 /// behaviour's own.
 fn per_run_events(
     evidence: &Evidence,
-    model: &ObservationModel,
+    models: (&ObservationModel, &ObservationModel),
     plan: &Plan,
     reference: &BehaviourTerms,
 ) -> (Vec<f64>, Vec<f64>) {
+    let (target_model, model) = models;
     let keep = !reference.uniform;
     let horizon = evidence.decisions.horizon;
-    let values_t = model.values(plan, horizon, keep);
+    let values_t = target_model.values(plan, horizon, keep);
     let values_b = model.values(&reference.plan, horizon, keep);
     (
-        initial_values(evidence, model, plan, &values_t),
+        initial_values(evidence, target_model, plan, &values_t),
         initial_values(evidence, model, &reference.plan, &values_b),
     )
+}
+
+/// The behaviour's chain and the target's, fitted with run weights `weights` (the same chain
+/// unless the target's counts are joined).
+fn refit(
+    evidence: &Evidence,
+    parts: &Parts,
+    weights: impl Iterator<Item = (usize, f64)> + Clone,
+) -> (ObservationModel, Option<ObservationModel>) {
+    let model = evidence
+        .observations
+        .fit_weighted(weights.clone(), parts.resolution);
+    let target = parts
+        .target_counts
+        .as_ref()
+        .map(|c| c.fit_weighted(weights, parts.resolution));
+    (model, target)
 }
 
 fn centred(
@@ -344,8 +374,9 @@ pub(crate) fn resampled(
     if let Some(influence) = influence {
         out.model = influence.at(runs);
     } else if let Some(plan) = &parts.plan {
-        let model = evidence.observations.fit(runs, parts.resolution);
-        let (per_run_t, per_run_b) = per_run_events(evidence, &model, plan, reference);
+        let (model, target_model) = refit(evidence, parts, runs.iter().map(|&r| (r, 1.0)));
+        let models = (target_model.as_ref().unwrap_or(&model), &model);
+        let (per_run_t, per_run_b) = per_run_events(evidence, models, plan, reference);
         let vt: f64 = runs.iter().map(|&r| per_run_t[r]).sum();
         let vb: f64 = runs.iter().map(|&r| per_run_b[r]).sum();
         let n: f64 = runs.iter().map(|&r| reference.episodes[r]).sum();
@@ -436,11 +467,11 @@ pub(crate) fn model_influence(evidence: &Evidence, parts: &Parts) -> Option<Mode
     let plan = parts.plan.as_ref()?;
     let reference = behaviour_terms(evidence, parts.resolution)?;
     let runs = evidence.decisions.runs;
-    let (target, behaviour) = run_values(evidence, plan, reference, parts.resolution, None);
+    let (target, behaviour) = run_values(evidence, parts, plan, reference, None);
     let slopes: Vec<(Vec<f64>, Vec<f64>)> = (0..runs)
         .into_par_iter()
         .map(|q| {
-            let (t, b) = run_values(evidence, plan, reference, parts.resolution, Some(q));
+            let (t, b) = run_values(evidence, parts, plan, reference, Some(q));
             let slope = |moved: Vec<f64>, base: &[f64]| -> Vec<f64> {
                 moved
                     .iter()
@@ -471,9 +502,9 @@ pub(crate) fn model_influence(evidence: &Evidence, parts: &Parts) -> Option<Mode
 /// with every run at weight 1, or run `moved` at 1 + [`WEIGHT_STEP`].
 fn run_values(
     evidence: &Evidence,
+    parts: &Parts,
     plan: &Plan,
     reference: &BehaviourTerms,
-    resolution: Resolution,
     moved: Option<usize>,
 ) -> (Vec<f64>, Vec<f64>) {
     let weight = |r: usize| {
@@ -484,8 +515,7 @@ fn run_values(
         }
     };
     let runs = evidence.decisions.runs;
-    let model = evidence
-        .observations
-        .fit_weighted((0..runs).map(|r| (r, weight(r))), resolution);
-    per_run_events(evidence, &model, plan, reference)
+    let (model, target_model) = refit(evidence, parts, (0..runs).map(|r| (r, weight(r))));
+    let models = (target_model.as_ref().unwrap_or(&model), &model);
+    per_run_events(evidence, models, plan, reference)
 }

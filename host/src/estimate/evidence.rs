@@ -109,6 +109,9 @@ pub struct Evidence {
     /// What the model and the doubly robust estimators compute for the behaviour itself, at
     /// each resolution (target-independent, so computed once).
     pub(crate) behaviour_terms: [OnceLock<Option<super::beyond::BehaviourTerms>>; 2],
+    /// Behaviours run alone in the simulator, for the states a target stretches (`None`: the
+    /// traces alone).
+    pub world: Option<super::world::World>,
 }
 
 impl Evidence {
@@ -269,6 +272,7 @@ impl Evidence {
             decisions,
             observations,
             behaviour_terms: Default::default(),
+            world: None,
         }
     }
 

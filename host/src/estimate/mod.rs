@@ -36,6 +36,7 @@ pub mod stretch;
 pub mod structural;
 mod target;
 mod values;
+pub mod world;
 
 pub use crate::estimator::Estimator;
 pub use beyond::{Beyond, BeyondError};

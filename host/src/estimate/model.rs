@@ -205,6 +205,59 @@ impl ObservationCounts {
         }
     }
 
+    /// These counts with state s's joined, for each `(s, other, share)`, by the counts of
+    /// `other`'s state 0, scaled so that they make `share` of s's total. They are spread over the
+    /// runs in proportion to each run's own steps in s (evenly where s has none), so that a
+    /// resample of the runs keeps them in proportion.
+    pub fn joined(&self, joins: &[(usize, &ObservationCounts, f64)]) -> ObservationCounts {
+        let mut out = self.clone();
+        let n = FINE.observations();
+        let c_count = self.contexts();
+        for &(s, other, share) in joins {
+            if other.states != 1 || other.memories != self.memories || share <= 0.0 {
+                continue;
+            }
+            let block = n * c_count * n;
+            let run_total = |r: usize| -> f64 {
+                self.transitions[self.cell(r, s, 0, 0)..][..block]
+                    .iter()
+                    .sum()
+            };
+            let totals: Vec<f64> = (0..self.runs).map(run_total).collect();
+            let data_total: f64 = totals.iter().sum();
+            let mut alone = vec![0.0; block];
+            for r in 0..other.runs {
+                let from = other.cell(r, 0, 0, 0);
+                for (a, &v) in alone.iter_mut().zip(&other.transitions[from..from + block]) {
+                    *a += v;
+                }
+            }
+            let alone_total: f64 = alone.iter().sum();
+            if alone_total == 0.0 {
+                continue;
+            }
+            // share = J / (data + J): the joined mass J.
+            let joined = if data_total > 0.0 {
+                data_total * share / (1.0 - share)
+            } else {
+                alone_total
+            };
+            for (r, &t) in totals.iter().enumerate() {
+                let part = if data_total > 0.0 {
+                    t / data_total
+                } else {
+                    1.0 / self.runs as f64
+                };
+                let scale = joined * part / alone_total;
+                let to = self.cell(r, s, 0, 0);
+                for (d, &a) in out.transitions[to..to + block].iter_mut().zip(&alone) {
+                    *d += scale * a;
+                }
+            }
+        }
+        out
+    }
+
     /// Fits the model at `resolution` from the runs `runs` (with repetition, as a bootstrap
     /// resample lists them).
     pub fn fit(&self, runs: &[usize], resolution: Resolution) -> ObservationModel {

@@ -23,6 +23,7 @@ use std::path::PathBuf;
 use pfsm_shared::trace::MissionKind;
 use sim_hal::{Mission, RunConfig};
 
+use crate::estimate::world::WorldSource;
 use crate::estimate::{IntervalSettings, ModelResampling, StructuralError};
 
 /// The coverage the model's structural error is calibrated for: the intervals' own level.
@@ -62,6 +63,8 @@ pub struct Settings {
     pub interval_resamples: usize,
     /// How those resamples recompute the model estimate.
     pub model_resampling: ModelResampling,
+    /// Whether the model also learns long visits from behaviours run alone.
+    pub world: WorldSource,
     /// A structural-error calibration for the model's intervals, and the file it came from
     /// (`None`: fitted on this reproduction's other machines).
     pub structural_error: Option<(StructuralError, String)>,
@@ -114,6 +117,7 @@ impl Settings {
             truth_runs: 100,
             interval_resamples: 200,
             model_resampling: ModelResampling::Linear,
+            world: WorldSource::Simulated,
             structural_error: None,
             robots: 20,
             steps: 1200,
@@ -206,6 +210,12 @@ fn modified_machines(cases: &[results::Case], indices: &[usize]) -> Vec<pfsm_sha
 /// Why the reproduction stopped: what failed, and on which file, design or stage.
 #[derive(Debug, thiserror::Error)]
 pub enum ReproduceError {
+    #[error("studied machine {subject}: {source}")]
+    World {
+        subject: usize,
+        #[source]
+        source: crate::estimate::world::WorldError,
+    },
     #[error("cannot create {}", path.display())]
     CreateDir {
         path: PathBuf,
@@ -292,7 +302,14 @@ pub fn estimate_cases(
     let mut cases = Vec::new();
     for s in subjects {
         let data = s.load()?;
-        let evidence = Evidence::new(&data);
+        let mut evidence = Evidence::new(&data);
+        evidence.world =
+            crate::estimate::world::World::of(&data, settings.world).map_err(|source| {
+                ReproduceError::World {
+                    subject: s.index,
+                    source,
+                }
+            })?;
         let history = crate::analyzer::History::from_dataset(&data);
         let modified = modifications::prunings(s.index, &s.machine)
             .into_iter()
@@ -437,6 +454,7 @@ pub fn run(
         screening_runs: settings.screening_runs,
         alpha: settings.alpha,
         model_bootstrap: settings.model_resampling.name(),
+        world: settings.world.name(),
         subjects,
         subject_truths,
         cases,

@@ -64,6 +64,7 @@ pub fn reanalyse(
     earlier: &Path,
     out: &Path,
     model: ModelResampling,
+    world: crate::estimate::world::WorldSource,
     structural_error: Option<(crate::estimate::StructuralError, String)>,
     progress: &dyn Progress,
 ) -> Result<Report, ReproduceError> {
@@ -96,6 +97,7 @@ pub fn reanalyse(
     };
     settings.mission = old.mission;
     settings.model_resampling = model;
+    settings.world = world;
     settings.structural_error = structural_error;
     let resolution = settings.run_config().mission.score.resolution();
     let subjects: Vec<Subject> = old
@@ -171,6 +173,7 @@ pub fn reanalyse(
         screening_runs: old.screening_runs,
         alpha: old.alpha,
         model_bootstrap: settings.model_resampling.name(),
+        world: settings.world.name(),
         mission: old.mission,
         subjects,
         subject_truths: old.subject_truths,

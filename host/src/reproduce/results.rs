@@ -410,6 +410,8 @@ pub struct Report {
     pub alpha: f64,
     /// How the intervals' resamples recomputed the model estimate (`linear` or `refit`).
     pub model_bootstrap: &'static str,
+    /// `simulated` or `traces`: what the model knows of long visits besides the traces.
+    pub world: &'static str,
     pub subjects: Vec<Subject>,
     /// The truth of each unmodified studied machine, from fresh runs (its own behaviour runs
     /// are the racing survivors' and may be optimistic).
