@@ -106,3 +106,29 @@ fn only_a_target_that_stretches_a_state_moves() {
         assert!(m > 0.3 * naive && m < 0.8 * naive, "{m} vs naive {naive}");
     }
 }
+
+#[test]
+fn a_state_the_data_never_ran_is_estimated_from_its_alone_runs() {
+    // Exploration never leaves (β 0 on black): the data never run phototaxis.
+    let machine = parse(
+        "--nstates 2 --s0 0 --rwm0 5 --n0 1 --n0x0 0 --c0x0 0 --p0x0 0 \
+         --s1 2 --n1 1 --n1x0 0 --c1x0 2 --p1x0 0.12",
+    )
+    .unwrap();
+    let config = sim_hal::RunConfig::new(sim_hal::Mission::foraging());
+    let mut builder = DatasetBuilder::new();
+    for r in 0..3u32 {
+        let outcome = sim_hal::run(&machine, &config, r, 70 + u64::from(r)).unwrap();
+        builder
+            .add_bytes(Path::new(&format!("run{r}.bin")), &outcome.dump())
+            .unwrap();
+    }
+    let data = builder.finish().unwrap();
+    let target = Target::new(&data.machine, &set("0.0.p=0.54")).unwrap();
+    let traces = evaluate(&Evidence::new(&data), &target, Likelihood::Exact);
+    let why = traces.get(Estimator::Model).score.clone().unwrap_err();
+    assert!(why.to_string().contains("never executed"), "{why}");
+    let world = evaluate(&with_world(&data), &target, Likelihood::Exact);
+    let model = score(&world, Estimator::Model);
+    assert!(model.is_finite() && model > 0.0, "{model}");
+}

@@ -38,9 +38,8 @@ pub struct DataArgs {
 /// The data condensed for the estimators, with the world `args` asks for.
 pub fn evidence(args: &DataArgs, data: &Dataset) -> Result<Evidence> {
     let mut evidence = Evidence::new(data);
-    evidence.world = World::of(data, args.world).map_err(|e| {
-        anyhow::anyhow!("{e} (`--world traces` estimates from the traces alone)")
-    })?;
+    evidence.world = World::of(data, args.world)
+        .map_err(|e| anyhow::anyhow!("{e} (`--world traces` estimates from the traces alone)"))?;
     Ok(evidence)
 }
 

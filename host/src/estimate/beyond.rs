@@ -217,13 +217,33 @@ pub fn beyond(evidence: &Evidence, target: &Target, p: &KeyProbabilities) -> Bey
     // With a world of behaviours run alone, the states the target stretches follow a chain
     // that joins those runs ([`super::world`]); the behaviour's reference keeps the data's.
     let all: Vec<usize> = (0..evidence.decisions.runs).collect();
-    let target_counts = evidence.world.as_ref().and_then(|world| {
-        let stretches = super::stretch::visit_stretch(evidence, target);
-        world.join(&evidence.observations, &stretches)
-    });
-    let joined = target_counts.as_ref().map(|c| c.fit(&all, resolution));
+    let stretches = evidence
+        .world
+        .as_ref()
+        .map(|_| super::stretch::visit_stretch(evidence, target));
+    let mut target_counts = evidence
+        .world
+        .as_ref()
+        .zip(stretches.as_ref())
+        .and_then(|(world, stretches)| world.join(&evidence.observations, stretches));
+    let mut joined = target_counts.as_ref().map(|c| c.fit(&all, resolution));
+    let mut plan = Plan::new(
+        target,
+        joined.as_ref().unwrap_or(&reference.model),
+        &evidence.observations.executed,
+    );
+    // A target that reaches a state the data never ran: the world's alone runs of it stand in.
+    if let (Err(ModelError::NeverExecuted { .. }), Some(world), Some(stretches)) =
+        (&plan, &evidence.world, &stretches)
+    {
+        if let Some(counts) = world.join_unexecuted(&evidence.observations, stretches) {
+            let model = counts.fit(&all, resolution);
+            plan = Plan::new(target, &model, &counts.executed);
+            joined = Some(model);
+            target_counts = Some(counts);
+        }
+    }
     let model = joined.as_ref().unwrap_or(&reference.model);
-    let plan = Plan::new(target, model, &evidence.observations.executed);
     let n: f64 = reference.episodes.iter().sum();
     let (sums, model_estimate, plan) = match plan {
         Ok(plan) => {

@@ -236,6 +236,10 @@ impl ObservationCounts {
             if alone_total == 0.0 {
                 continue;
             }
+            // A state the data never ran is the alone runs' entirely.
+            if out.executed[s] == 0 {
+                out.executed[s] = other.executed[0];
+            }
             // share = J / (data + J): the joined mass J.
             let joined = if data_total > 0.0 {
                 data_total * share / (1.0 - share)

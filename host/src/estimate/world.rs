@@ -139,4 +139,29 @@ impl World {
             .collect();
         (!joins.is_empty()).then(|| data.joined(&joins))
     }
+
+    /// The data's counts with every state the data never ran taken from its alone runs, and the
+    /// stretched states joined as in [`World::join`]: for a target that reaches such a state.
+    pub fn join_unexecuted(
+        &self,
+        data: &ObservationCounts,
+        stretches: &[VisitStretch],
+    ) -> Option<ObservationCounts> {
+        let mut joins: Vec<(usize, &ObservationCounts, f64)> = Vec::new();
+        for (s, alone) in self.alone.iter().enumerate() {
+            if data.executed.get(s) == Some(&0) {
+                joins.push((s, alone, MAX_SHARE));
+            }
+        }
+        if joins.is_empty() {
+            return None;
+        }
+        for v in stretches.iter().filter(|v| v.factor > 1.0) {
+            let s = v.state as usize;
+            if let Some(alone) = self.alone.get(s) {
+                joins.push((s, alone, (1.0 - 1.0 / v.factor).min(MAX_SHARE)));
+            }
+        }
+        Some(data.joined(&joins))
+    }
 }

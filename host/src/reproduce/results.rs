@@ -586,6 +586,15 @@ impl Report {
             self.truth_runs,
             self.seconds
         );
+        let _ = writeln!(
+            s,
+            "The model, DR and WDR learn long visits {}.\n",
+            if self.world == "simulated" {
+                "from the traces and from each behaviour run alone in the simulator (--world simulated): where the target keeps robots in a state far longer than the data did, the simulator's world, which here also makes the truths, stands in for the visits the traces lack"
+            } else {
+                "from the traces alone (--world traces)"
+            }
+        );
         for e in &self.experiments {
             let title = e.kind.title();
             if e.kind == Kind::Variation {
