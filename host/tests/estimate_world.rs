@@ -126,7 +126,7 @@ fn a_state_the_data_never_ran_is_estimated_from_its_alone_runs() {
     let data = builder.finish().unwrap();
     let target = Target::new(&data.machine, &set("0.0.p=0.54")).unwrap();
     let traces = evaluate(&Evidence::new(&data), &target, Likelihood::Exact);
-    let why = traces.get(Estimator::Model).score.clone().unwrap_err();
+    let why = traces.get(Estimator::Model).score.unwrap_err();
     assert!(why.to_string().contains("never executed"), "{why}");
     let world = evaluate(&with_world(&data), &target, Likelihood::Exact);
     let model = score(&world, Estimator::Model);
