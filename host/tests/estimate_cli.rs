@@ -191,6 +191,48 @@ fn the_world_is_simulated_unless_asked_for_the_traces_alone() {
 }
 
 #[test]
+fn a_state_the_data_never_ran_is_named_and_taken_from_the_world() {
+    let dir = std::env::temp_dir().join(format!("pfsm-estimate-cli-unran-{}", std::process::id()));
+    let d = dir.to_str().unwrap();
+    // Exploration never leaves (β 0 on black): the data never run phototaxis.
+    let never = "--nstates 2 --s0 0 --rwm0 5 --n0 1 --n0x0 0 --c0x0 0 --p0x0 0 \
+                 --s1 2 --n1 1 --n1x0 0 --c1x0 2 --p1x0 0.12";
+    let (code, _, err) = pfsm(&["simulate", "--fsm", never, "--runs", "2", "--out", d]);
+    assert_eq!(code, 0, "{err}");
+    let args = ["estimate", d, "--set", "0.0.p=0.54", "--resamples", "0"];
+    // The target fires a transition the behaviour never does: unsupported (exit 1) for the
+    // importance-sampling estimators, but the model still estimates.
+    let (code, out, err) = pfsm(&args);
+    assert_eq!(code, 1, "{err}");
+    assert!(
+        out.contains("note: the data never ran behaviour state(s) [1]"),
+        "{out}"
+    );
+    let json = |extra: &[&str]| -> serde_json::Value {
+        let mut a = args.to_vec();
+        a.push("--json");
+        a.extend_from_slice(extra);
+        let (code, out, err) = pfsm(&a);
+        assert_eq!(code, 1, "{err}");
+        serde_json::from_str(&out).unwrap()
+    };
+    let model = |v: &serde_json::Value| {
+        let e = v["estimates"].as_array().unwrap();
+        e.iter().find(|e| e["estimator"] == "model").unwrap()["score"].clone()
+    };
+    let v = json(&[]);
+    assert_eq!(v["unexecuted_states"], serde_json::json!([1]));
+    assert!(model(&v).as_f64().is_some(), "{v}");
+    // From the traces alone the model says why it has no number.
+    let v = json(&["--world", "traces"]);
+    let why = model(&v)["undefined"]
+        .as_str()
+        .unwrap_or_default()
+        .to_owned();
+    assert!(why.contains("never executed"), "{v}");
+}
+
+#[test]
 fn bad_requests_are_clear_errors() {
     let dir = dumps("errors");
     let d = dir.to_str().unwrap();

@@ -75,6 +75,10 @@ pub struct EstimateReport {
     /// Per behaviour state the target keeps and the data visit: how much longer the target's
     /// visits last than the data's (`estimate::stretch`).
     pub visits: Vec<VisitReport>,
+    /// Behaviour states the target keeps but the data never ran: the model takes their chain
+    /// from the world's alone runs where the target reaches them (undefined with `--world
+    /// traces`).
+    pub unexecuted_states: Vec<u8>,
     /// The state stretched most, when its stretch is above the extrapolation threshold.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub extrapolation: Option<VisitReport>,
@@ -296,6 +300,11 @@ pub fn run(args: EstimateArgs) -> Result<i32> {
     let stretches = crate::estimate::visit_stretch(&evidence, &target);
     let extrapolation =
         crate::estimate::stretch::longest(&stretches).filter(VisitStretch::extrapolates);
+    let unexecuted: Vec<u8> = (0..data.machine.len() as u8)
+        .filter(|&s| {
+            target.state_of(s).is_some() && evidence.observations.executed[s as usize] == 0
+        })
+        .collect();
     if args.data.json {
         let (analyzer_rows, analyzer_report) = analyzer_reports(&analyzer);
         let report = EstimateReport {
@@ -317,6 +326,7 @@ pub fn run(args: EstimateArgs) -> Result<i32> {
             structural,
             states: StateReport::all(&e),
             visits: stretches.iter().map(VisitReport::new).collect(),
+            unexecuted_states: unexecuted.clone(),
             extrapolation: extrapolation.as_ref().map(VisitReport::new),
             skipped_states: e.skipped_states.clone(),
             analyzer: analyzer_report,
@@ -336,6 +346,13 @@ pub fn run(args: EstimateArgs) -> Result<i32> {
         }
         if let Some(s) = &extrapolation {
             let _ = writeln!(out, "note: {}", extrapolation_note(s));
+        }
+        if !unexecuted.is_empty() && evidence.world.is_some() {
+            let _ = writeln!(
+                out,
+                "note: the data never ran behaviour state(s) {unexecuted:?}: where the target \
+                 reaches them, the model follows the simulated runs of their behaviour alone"
+            );
         }
         if let Err(u) = &e.support {
             let _ = writeln!(
