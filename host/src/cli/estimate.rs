@@ -151,15 +151,16 @@ pub struct StructuralReport {
     pub source: String,
 }
 
-/// The calibration `--structural-error` names, or the built-in one of `mission`.
+/// The calibration `--structural-error` names, or the built-in one of `mission` and `world`.
 fn structural_error(
     arg: Option<&str>,
     mission: pfsm_shared::trace::MissionKind,
+    world: WorldSource,
 ) -> Result<Option<StructuralError>> {
     Ok(match arg {
         Some("none") => None,
         Some(path) => Some(StructuralError::read(std::path::Path::new(path))?),
-        None => crate::estimate::structural::builtin(mission),
+        None => crate::estimate::structural::builtin(mission, world),
     })
 }
 
@@ -293,7 +294,11 @@ pub fn run(args: EstimateArgs) -> Result<i32> {
     let bounds = args.interval.settings().map(|settings| {
         intervals(&evidence, &target, &e, &settings).map_err(|why| why.to_string())
     });
-    let calibration = structural_error(args.structural_error.as_deref(), data.mission.mission)?;
+    let calibration = structural_error(
+        args.structural_error.as_deref(),
+        data.mission.mission,
+        args.data.world,
+    )?;
     let range = sim_hal::Mission::of(data.mission.mission).score.range();
     let structural = structural_report(calibration.as_ref(), &target, &e, bounds.as_ref(), range);
     let analyzer = crate::cli::analyzer::estimate(&data, &target);

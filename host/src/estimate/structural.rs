@@ -205,16 +205,26 @@ impl StructuralError {
     }
 }
 
-/// The calibrations that come with pfsm, per mission: fitted by `pfsm reproduce` (see
+/// The calibrations that come with pfsm, per mission and world: fitted by `pfsm reproduce` (see
 /// `data/structural-error/README.md` for the runs), `None` for a mission without one.
-pub fn builtin(mission: pfsm_shared::trace::MissionKind) -> Option<StructuralError> {
+pub fn builtin(
+    mission: pfsm_shared::trace::MissionKind,
+    world: super::world::WorldSource,
+) -> Option<StructuralError> {
+    use super::world::WorldSource;
     use pfsm_shared::trace::MissionKind;
-    let text = match mission {
-        MissionKind::Foraging => include_str!("../../../data/structural-error/foraging.json"),
-        MissionKind::Aggregation => {
+    let text = match (mission, world) {
+        (MissionKind::Foraging, WorldSource::Simulated) => {
+            include_str!("../../../data/structural-error/foraging.json")
+        }
+        (MissionKind::Foraging, WorldSource::Traces) => {
+            include_str!("../../../data/structural-error/foraging-traces.json")
+        }
+        // Fitted from the traces alone; not yet measured with the world.
+        (MissionKind::Aggregation, _) => {
             include_str!("../../../data/structural-error/aggregation.json")
         }
-        MissionKind::GridExploration => return None,
+        (MissionKind::GridExploration, _) => return None,
     };
     serde_json::from_str(text).ok()
 }
