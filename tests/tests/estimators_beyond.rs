@@ -5,6 +5,7 @@
 use std::path::Path;
 
 use pfsm_host::episode::{Dataset, DatasetBuilder};
+use pfsm_host::estimate::world::{World, WorldSource};
 use pfsm_host::estimate::{
     evaluate, intervals, Calibration, Estimator, Evidence, IntervalSettings, Likelihood,
     ModelResampling, Modification, Target,
@@ -131,6 +132,18 @@ fn a_removal_is_estimated_near_its_simulated_truth_with_intervals() {
             (v - truth).abs() <= 0.25 * truth,
             "{method}: {v:.2} vs truth {truth:.2} (naive {naive:.2})"
         );
+    }
+    // With the world (exploration run alone stands in for the endless exploring): the same.
+    let mut with_world = Evidence::new(&d);
+    with_world.world = World::of(&d, WorldSource::Simulated).unwrap();
+    let w = evaluate(&with_world, &target, Likelihood::Exact);
+    for method in [Estimator::Model, Estimator::Dr, Estimator::Wdr] {
+        let v = w.get(method).score.unwrap();
+        assert!(
+            (v - truth).abs() <= 0.25 * truth,
+            "{method} with the world: {v:.2} vs truth {truth:.2} (naive {naive:.2})"
+        );
+        assert_ne!(v, e.get(method).score.unwrap(), "{method}");
     }
     // The paper's WIS cannot leave the range of the behaviour runs' scores.
     let wis = e.get(Estimator::Wis).score.unwrap();
