@@ -100,6 +100,23 @@ fn an_unsupported_target_exits_1_and_says_where() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// `pfsm estimate DIR --remove-state 1 --resamples 0 --json EXTRA...`, which must succeed.
+fn removal_json(dir: &str, extra: &[&str]) -> serde_json::Value {
+    let mut args = vec![
+        "estimate",
+        dir,
+        "--remove-state",
+        "1",
+        "--resamples",
+        "0",
+        "--json",
+    ];
+    args.extend_from_slice(extra);
+    let (code, out, err) = pfsm(&args);
+    assert_eq!(code, 0, "{err}");
+    serde_json::from_str(&out).unwrap()
+}
+
 #[test]
 fn estimate_says_when_the_target_stretches_visits_past_the_data() {
     let dir = dumps("stretch");
@@ -142,16 +159,7 @@ fn estimate_says_when_the_target_stretches_visits_past_the_data() {
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert!(v.get("extrapolation").is_none(), "{out}");
     // Removing S1 leaves S0 with no exit: the target never leaves it.
-    let (_, out, _) = pfsm(&[
-        "estimate",
-        d,
-        "--remove-state",
-        "1",
-        "--resamples",
-        "0",
-        "--json",
-    ]);
-    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let v = removal_json(d, &[]);
     assert_eq!(v["extrapolation"]["state"], 0);
     assert!(v["extrapolation"]["target_visit"].is_null(), "{out}");
     let (_, out, _) = pfsm(&["estimate", d, "--remove-state", "1", "--resamples", "0"]);
@@ -166,19 +174,7 @@ fn the_world_is_simulated_unless_asked_for_the_traces_alone() {
     let dir = dumps("world");
     let d = dir.to_str().unwrap();
     let model = |world: &str| -> f64 {
-        let (code, out, err) = pfsm(&[
-            "estimate",
-            d,
-            "--remove-state",
-            "1",
-            "--resamples",
-            "0",
-            "--json",
-            "--world",
-            world,
-        ]);
-        assert_eq!(code, 0, "{err}");
-        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        let v = removal_json(d, &["--world", world]);
         let e = v["estimates"].as_array().unwrap();
         let m = e.iter().find(|e| e["estimator"] == "model").unwrap();
         m["score"].as_f64().unwrap()

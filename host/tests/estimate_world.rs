@@ -13,17 +13,22 @@ use pfsm_shared::parse;
 const CANONICAL: &str = "--nstates 2 --s0 0 --rwm0 5 --n0 1 --n0x0 0 --c0x0 0 --p0x0 0.54 \
                          --s1 2 --n1 1 --n1x0 0 --c1x0 2 --p1x0 0.12";
 
-fn data() -> Dataset {
-    let machine = parse(CANONICAL).unwrap();
+/// `runs` foraging runs of `machine`, seeded from `seed`.
+fn simulated(machine: &str, runs: u32, seed: u64) -> Dataset {
+    let machine = parse(machine).unwrap();
     let config = sim_hal::RunConfig::new(sim_hal::Mission::foraging());
     let mut builder = DatasetBuilder::new();
-    for r in 0..4u32 {
-        let outcome = sim_hal::run(&machine, &config, r, 40 + u64::from(r)).unwrap();
+    for r in 0..runs {
+        let outcome = sim_hal::run(&machine, &config, r, seed + u64::from(r)).unwrap();
         builder
             .add_bytes(Path::new(&format!("run{r}.bin")), &outcome.dump())
             .unwrap();
     }
     builder.finish().unwrap()
+}
+
+fn data() -> Dataset {
+    simulated(CANONICAL, 4, 40)
 }
 
 fn with_world(data: &Dataset) -> Evidence {
@@ -110,20 +115,12 @@ fn only_a_target_that_stretches_a_state_moves() {
 #[test]
 fn a_state_the_data_never_ran_is_estimated_from_its_alone_runs() {
     // Exploration never leaves (β 0 on black): the data never run phototaxis.
-    let machine = parse(
+    let data = simulated(
         "--nstates 2 --s0 0 --rwm0 5 --n0 1 --n0x0 0 --c0x0 0 --p0x0 0 \
          --s1 2 --n1 1 --n1x0 0 --c1x0 2 --p1x0 0.12",
-    )
-    .unwrap();
-    let config = sim_hal::RunConfig::new(sim_hal::Mission::foraging());
-    let mut builder = DatasetBuilder::new();
-    for r in 0..3u32 {
-        let outcome = sim_hal::run(&machine, &config, r, 70 + u64::from(r)).unwrap();
-        builder
-            .add_bytes(Path::new(&format!("run{r}.bin")), &outcome.dump())
-            .unwrap();
-    }
-    let data = builder.finish().unwrap();
+        3,
+        70,
+    );
     let target = Target::new(&data.machine, &set("0.0.p=0.54")).unwrap();
     let traces = evaluate(&Evidence::new(&data), &target, Likelihood::Exact);
     let why = traces.get(Estimator::Model).score.unwrap_err();
