@@ -220,9 +220,11 @@ pub fn builtin(
         (MissionKind::Foraging, WorldSource::Traces) => {
             include_str!("../../../data/structural-error/foraging-traces.json")
         }
-        // Fitted from the traces alone; not yet measured with the world.
-        (MissionKind::Aggregation, _) => {
+        (MissionKind::Aggregation, WorldSource::Simulated) => {
             include_str!("../../../data/structural-error/aggregation.json")
+        }
+        (MissionKind::Aggregation, WorldSource::Traces) => {
+            include_str!("../../../data/structural-error/aggregation-traces.json")
         }
         (MissionKind::GridExploration, _) => return None,
     };
