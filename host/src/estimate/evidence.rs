@@ -109,6 +109,9 @@ pub struct Evidence {
     /// What the model and the doubly robust estimators compute for the behaviour itself, at
     /// each resolution (target-independent, so computed once).
     pub(crate) behaviour_terms: [OnceLock<Option<super::beyond::BehaviourTerms>>; 2],
+    /// What [`super::stretch::visit_stretch`] needs of the data (target-independent, so computed
+    /// once).
+    stretch_basis: OnceLock<super::stretch::StretchBasis>,
     /// Behaviours run alone in the simulator, for the states a target stretches (`None`: the
     /// traces alone).
     pub world: Option<super::world::World>,
@@ -272,6 +275,7 @@ impl Evidence {
             decisions,
             observations,
             behaviour_terms: Default::default(),
+            stretch_basis: OnceLock::new(),
             world: None,
         }
     }
@@ -300,6 +304,12 @@ impl Evidence {
             }
         }
         Ok(())
+    }
+
+    /// The data's part of every target's visit stretch, computed on first use.
+    pub fn stretch_basis(&self) -> &super::stretch::StretchBasis {
+        self.stretch_basis
+            .get_or_init(|| super::stretch::StretchBasis::new(self))
     }
 
     /// Every distinct context with the number of steps the data hold in it, in the order of

@@ -50,41 +50,72 @@ impl VisitStretch {
     }
 }
 
-/// The stretch of every behaviour state the data visit and the target keeps, in state order.
-pub fn visit_stretch(evidence: &Evidence, target: &Target) -> Vec<VisitStretch> {
-    // Σ count · ℓ over the evaluating steps, under the behaviour and the target.
-    let mut leave_b = [0.0f64; MAX_STATES];
-    let mut leave_pi = [0.0f64; MAX_STATES];
-    for (context, count) in evidence.context_counts() {
-        if let Context::Evaluating(..) = context {
-            let s = context.state() as usize;
-            let b = Likelihood::Exact.ln_behaviour(&evidence.behaviour, context, Action::Stay);
-            let pi = Likelihood::Exact.ln_target(target, context, Action::Stay);
-            leave_b[s] += count as f64 * (1.0 - b.exp());
-            leave_pi[s] += count as f64 * (1.0 - pi.exp());
+/// What the stretch needs of the data whatever the target, computed once per data set
+/// ([`Evidence::stretch_basis`]): the evaluating contexts with their steps, the behaviour's
+/// leaving mass Σ count · ℓ_b per state, and each visited state's visits as `pfsm values` counts
+/// them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StretchBasis {
+    contexts: Vec<(Context, f64)>,
+    leave_b: [f64; MAX_STATES],
+    /// (state, visits, mean steps per visit) of every visited state, in state order.
+    visited: Vec<(u8, u64, f64)>,
+}
+
+impl StretchBasis {
+    pub fn new(evidence: &Evidence) -> StretchBasis {
+        let mut contexts = Vec::new();
+        let mut leave_b = [0.0f64; MAX_STATES];
+        for (context, count) in evidence.context_counts() {
+            if let Context::Evaluating(..) = context {
+                let count = count as f64;
+                let b = Likelihood::Exact.ln_behaviour(&evidence.behaviour, context, Action::Stay);
+                leave_b[context.state() as usize] += count * (1.0 - b.exp());
+                contexts.push((context, count));
+            }
+        }
+        let visited = behaviour_values(evidence)
+            .iter()
+            .filter_map(|v| Some((v.state, v.visits, v.mean_visit()?)))
+            .collect();
+        StretchBasis {
+            contexts,
+            leave_b,
+            visited,
         }
     }
-    // Visits and steps as `pfsm values` counts them.
-    behaviour_values(evidence)
+}
+
+/// The stretch of every behaviour state the data visit and the target keeps, in state order.
+pub fn visit_stretch(evidence: &Evidence, target: &Target) -> Vec<VisitStretch> {
+    let basis = evidence.stretch_basis();
+    // Σ count · ℓ_π over the evaluating steps (ℓ_b's are the basis').
+    let mut leave_pi = [0.0f64; MAX_STATES];
+    for &(context, count) in &basis.contexts {
+        let pi = Likelihood::Exact.ln_target(target, context, Action::Stay);
+        leave_pi[context.state() as usize] += count * (1.0 - pi.exp());
+    }
+    basis
+        .visited
         .iter()
-        .filter_map(|v| {
-            let s = v.state as usize;
-            let data_visit = v.mean_visit()?;
-            target.state_of(v.state)?;
+        .filter(|&&(state, ..)| target.state_of(state).is_some())
+        .map(|&(state, visits, data_visit)| {
+            let s = state as usize;
+            let leave_b = basis.leave_b[s];
             // Equal leaving mass (an unchanged state) is exactly 1, without rounding.
-            let factor = if leave_b[s] == leave_pi[s] {
+            let factor = if leave_b == leave_pi[s] {
                 1.0
             } else if leave_pi[s] > 0.0 {
-                leave_b[s] / leave_pi[s]
+                leave_b / leave_pi[s]
             } else {
                 f64::INFINITY
             };
-            Some(VisitStretch {
-                state: v.state,
-                visits: v.visits,
+            VisitStretch {
+                state,
+                visits,
                 data_visit,
                 factor,
-            })
+            }
         })
         .collect()
 }

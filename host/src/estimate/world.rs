@@ -128,15 +128,7 @@ impl World {
         data: &ObservationCounts,
         stretches: &[VisitStretch],
     ) -> Option<ObservationCounts> {
-        let joins: Vec<(usize, &ObservationCounts, f64)> = stretches
-            .iter()
-            .filter(|v| v.factor > 1.0)
-            .filter_map(|v| {
-                let s = v.state as usize;
-                let share = (1.0 - 1.0 / v.factor).min(MAX_SHARE);
-                Some((s, self.alone.get(s)?, share))
-            })
-            .collect();
+        let joins = self.stretched(stretches);
         (!joins.is_empty()).then(|| data.joined(&joins))
     }
 
@@ -147,21 +139,27 @@ impl World {
         data: &ObservationCounts,
         stretches: &[VisitStretch],
     ) -> Option<ObservationCounts> {
-        let mut joins: Vec<(usize, &ObservationCounts, f64)> = Vec::new();
-        for (s, alone) in self.alone.iter().enumerate() {
-            if data.executed.get(s) == Some(&0) {
-                joins.push((s, alone, MAX_SHARE));
-            }
-        }
+        let mut joins: Vec<(usize, &ObservationCounts, f64)> = (self.alone.iter().enumerate())
+            .filter(|&(s, _)| data.executed.get(s) == Some(&0))
+            .map(|(s, alone)| (s, alone, MAX_SHARE))
+            .collect();
         if joins.is_empty() {
             return None;
         }
-        for v in stretches.iter().filter(|v| v.factor > 1.0) {
-            let s = v.state as usize;
-            if let Some(alone) = self.alone.get(s) {
-                joins.push((s, alone, (1.0 - 1.0 / v.factor).min(MAX_SHARE)));
-            }
-        }
+        joins.extend(self.stretched(stretches));
         Some(data.joined(&joins))
+    }
+
+    /// (state, its alone runs, their share 1 − 1/f) of every stretched state.
+    fn stretched(&self, stretches: &[VisitStretch]) -> Vec<(usize, &ObservationCounts, f64)> {
+        stretches
+            .iter()
+            .filter(|v| v.factor > 1.0)
+            .filter_map(|v| {
+                let s = v.state as usize;
+                let share = (1.0 - 1.0 / v.factor).min(MAX_SHARE);
+                Some((s, self.alone.get(s)?, share))
+            })
+            .collect()
     }
 }
