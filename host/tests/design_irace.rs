@@ -488,28 +488,3 @@ fn unusual_spaces_and_settings_complete_within_budget() {
         }
     }
 }
-
-#[test]
-fn running_ahead_on_waiting_threads_changes_nothing_but_time() {
-    use pfsm_host::design::Simulator;
-    use sim_hal::{Mission, RunConfig};
-    let config = RunConfig::new(Mission {
-        robots: 4,
-        steps: 60,
-        ..Mission::foraging()
-    });
-    let mut settings = DesignSettings::new(1_500, 3);
-    let serial_sim = Simulator::new(config.clone());
-    let serial = design(&space(), &serial_sim, &settings, |_| {}).unwrap();
-    assert_eq!(serial_sim.runs_made_ahead(), (0, 0), "one job never waits");
-    settings.jobs = 3;
-    let parallel_sim = Simulator::new(config);
-    let parallel = design(&space(), &parallel_sim, &settings, |_| {}).unwrap();
-    assert_eq!(serial, parallel);
-    assert_eq!(serial_sim.reused_runs(), parallel_sim.reused_runs());
-    let (made, used) = parallel_sim.runs_made_ahead();
-    assert!(
-        made > 0 && used > 0 && used <= made,
-        "{made} made, {used} used"
-    );
-}

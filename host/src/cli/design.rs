@@ -191,15 +191,12 @@ pub fn run(args: DesignArgs) -> Result<i32> {
     output::write(&args.out, &result, &info)?;
     let dump_bytes = simulator.dump_bytes();
     let reused_runs = simulator.reused_runs();
-    let (ahead_runs, ahead_used) = simulator.runs_made_ahead();
 
     if args.json {
         let doc = DesignReport {
             summary: output::summary(&result, &info),
             dump_bytes,
             reused_runs,
-            ahead_runs,
-            ahead_used,
             iterations_log: output::iteration_log(&result),
             out: &args.out,
             wall_seconds: seconds,
@@ -209,8 +206,6 @@ pub fn run(args: DesignArgs) -> Result<i32> {
         let files = Files {
             dump_bytes,
             reused_runs,
-            ahead_runs,
-            ahead_used,
             out: &args.out,
         };
         print!("{}", report(&result, &info, seconds, &files));
@@ -228,11 +223,6 @@ struct DesignReport<'a> {
     /// With `--no-dumps`: evaluations whose machine executes as one already run on that seed,
     /// answered with that run's score instead of simulating again.
     reused_runs: u64,
-    /// With `--no-dumps` and more than one job: runs made ahead of their evaluation by threads
-    /// that would otherwise have waited for the others at the end of a race step, and how many
-    /// of them an evaluation then used. They change nothing in the design, only its time.
-    ahead_runs: u64,
-    ahead_used: u64,
     /// `iterations.jsonl`'s lines.
     iterations_log: Vec<output::IterationEntry>,
     out: &'a std::path::Path,
@@ -253,8 +243,6 @@ fn stop_reason(stop: DesignStop) -> &'static str {
 struct Files<'a> {
     dump_bytes: u64,
     reused_runs: u64,
-    ahead_runs: u64,
-    ahead_used: u64,
     out: &'a std::path::Path,
 }
 
@@ -330,16 +318,8 @@ fn report(result: &DesignResult, info: &DesignInfo<'_>, seconds: f64, files: &Fi
                 dump_bytes as f64 / 1e3 / result.evaluations.len().max(1) as f64
             )
         } else {
-            let ahead = if files.ahead_runs > 0 {
-                format!(
-                    "; {} more made ahead by waiting threads, {} of them used",
-                    files.ahead_runs, files.ahead_used
-                )
-            } else {
-                String::new()
-            };
             format!(
-                " (no dumps; {} of them answered by an identical run{ahead})",
+                " (no dumps; {} of them answered by an identical run)",
                 files.reused_runs
             )
         },

@@ -20,20 +20,6 @@ pub trait Evaluator: Sync {
         instance: u64,
         evaluation: u64,
     ) -> Result<f64, Self::Error>;
-
-    /// Whether [`Evaluator::run_ahead`] is worth calling: a run made ahead answers a later
-    /// [`Evaluator::evaluate`] of the same machine and instance, with the same score, without
-    /// running again. Then a thread that would wait for the others at the end of a step runs a
-    /// job the design will likely ask for next (nothing else changes: not the scores, not the
-    /// design).
-    fn runs_ahead(&self) -> bool {
-        false
-    }
-
-    /// Runs `machine` on `instance` now, for a later evaluation (only called when
-    /// [`Evaluator::runs_ahead`] is true). A failure is dropped: the later evaluation, if it
-    /// comes, meets it again.
-    fn run_ahead(&self, _machine: &Machine, _instance: u64) {}
 }
 
 /// One run to make.
@@ -41,13 +27,6 @@ pub(crate) struct Job<'a> {
     pub machine: &'a Machine,
     pub instance: u64,
     pub evaluation: u64,
-}
-
-/// A run the design will likely ask for next: a candidate still in the race on the race's next
-/// instance.
-pub(crate) struct Ahead<'a> {
-    pub machine: &'a Machine,
-    pub instance: u64,
 }
 
 /// Runs lists of jobs on a fixed number of threads (a rayon pool of its own, so a design's
@@ -67,50 +46,18 @@ impl Runner {
         Runner { pool }
     }
 
-    /// Threads that run jobs at once.
-    pub fn threads(&self) -> usize {
-        self.pool
-            .as_ref()
-            .map_or(1, ThreadPool::current_num_threads)
-    }
-
     /// Runs `list` and returns the results in list order. Which thread runs which job does not
     /// matter: rayon's indexed collect stores each result at its job's position.
-    ///
-    /// When the evaluator [runs ahead](Evaluator::runs_ahead) and the list does not fill the
-    /// last round of the threads, the first of `ahead` fill it: they cost no time, since a
-    /// thread would otherwise wait for the others.
     pub fn run_all<E: Evaluator>(
         &self,
         evaluator: &E,
         list: &[Job<'_>],
-        ahead: &[Ahead<'_>],
     ) -> Vec<Result<f64, E::Error>> {
         let one = |j: &Job<'_>| evaluator.evaluate(j.machine, j.instance, j.evaluation);
-        let threads = self.threads();
-        let idle = (threads - list.len() % threads) % threads;
-        let ahead = if evaluator.runs_ahead() {
-            &ahead[..idle.min(ahead.len())]
-        } else {
-            &[]
-        };
         match &self.pool {
-            Some(pool) if list.len() + ahead.len() > 1 => pool.install(|| {
-                let mut results = (0..list.len() + ahead.len())
-                    .into_par_iter()
-                    .with_max_len(1)
-                    .map(|k| match list.get(k) {
-                        Some(job) => Some(one(job)),
-                        None => {
-                            let a = &ahead[k - list.len()];
-                            evaluator.run_ahead(a.machine, a.instance);
-                            None
-                        }
-                    })
-                    .collect::<Vec<_>>();
-                results.truncate(list.len());
-                results.into_iter().flatten().collect()
-            }),
+            Some(pool) if list.len() > 1 => {
+                pool.install(|| list.par_iter().with_max_len(1).map(one).collect::<Vec<_>>())
+            }
             _ => list.iter().map(one).collect(),
         }
     }
@@ -149,7 +96,7 @@ mod tests {
             calls: AtomicUsize::new(0),
         };
         let expected: Vec<f64> = Runner::new(1)
-            .run_all(&serial, &jobs, &[])
+            .run_all(&serial, &jobs)
             .into_iter()
             .map(|r| r.unwrap())
             .collect();
@@ -158,79 +105,12 @@ mod tests {
                 calls: AtomicUsize::new(0),
             };
             let got: Vec<f64> = Runner::new(threads)
-                .run_all(&e, &jobs, &[])
+                .run_all(&e, &jobs)
                 .into_iter()
                 .map(|r| r.unwrap())
                 .collect();
             assert_eq!(got, expected, "{threads} threads");
             assert_eq!(e.calls.load(Ordering::Relaxed), jobs.len());
-        }
-    }
-
-    /// Counts runs made ahead; runs ahead when asked to.
-    struct CountsAhead {
-        ahead: bool,
-        made: AtomicUsize,
-    }
-
-    impl Evaluator for CountsAhead {
-        type Error = Infallible;
-        fn evaluate(&self, _: &Machine, instance: u64, _: u64) -> Result<f64, Infallible> {
-            Ok(instance as f64)
-        }
-        fn runs_ahead(&self) -> bool {
-            self.ahead
-        }
-        fn run_ahead(&self, _: &Machine, _: u64) {
-            self.made.fetch_add(1, Ordering::Relaxed);
-        }
-    }
-
-    #[test]
-    fn runs_ahead_only_on_threads_that_would_wait() {
-        let machine = pfsm_shared::parse("--nstates 1 --s0 1").unwrap();
-        let jobs = |n: u64| -> Vec<Job<'_>> {
-            (0..n)
-                .map(|k| Job {
-                    machine: &machine,
-                    instance: k,
-                    evaluation: k,
-                })
-                .collect()
-        };
-        let offered: Vec<Ahead<'_>> = (0..4)
-            .map(|k| Ahead {
-                machine: &machine,
-                instance: 100 + k,
-            })
-            .collect();
-        // (threads, jobs, evaluator runs ahead) → runs made ahead.
-        let cases = [
-            (2, 3, true, 1),
-            (2, 1, true, 1),
-            (2, 4, true, 0),
-            (3, 4, true, 2),
-            (8, 1, true, 4),
-            (1, 3, true, 0),
-            (2, 3, false, 0),
-        ];
-        for (threads, n, ahead, expected) in cases {
-            let e = CountsAhead {
-                ahead,
-                made: AtomicUsize::new(0),
-            };
-            let got: Vec<f64> = Runner::new(threads)
-                .run_all(&e, &jobs(n), &offered)
-                .into_iter()
-                .map(|r| r.unwrap())
-                .collect();
-            let want: Vec<f64> = (0..n).map(|k| k as f64).collect();
-            assert_eq!(got, want, "{threads} threads, {n} jobs");
-            assert_eq!(
-                e.made.load(Ordering::Relaxed),
-                expected,
-                "{threads} threads, {n} jobs, ahead {ahead}"
-            );
         }
     }
 }

@@ -38,7 +38,7 @@ pub use results::{
 };
 pub use settings::{DesignError, DesignSettings, Instances, SettingsError};
 
-use super::evaluate::{Ahead, Evaluator, Job, Runner};
+use super::evaluate::{Evaluator, Job, Runner};
 use super::model::{sample_mutant, sample_near, sample_uniform, similar, Model};
 use super::race::{race, RaceOutcome, RaceSettings};
 use super::random;
@@ -538,10 +538,7 @@ impl<E: Evaluator> Designer<'_, E> {
         let tasks = self.seeds.len();
         race(&settings, racing.len(), prior, tasks, |task, which| {
             let instance_index = order.instance(task);
-            let next = tasks
-                .is_none_or(|n| task + 1 < n)
-                .then(|| order.instance(task + 1));
-            let scores = self.run_step(j, instance_index, next, racing, which)?;
+            let scores = self.run_step(j, instance_index, racing, which)?;
             progress(Progress::Evaluated {
                 iteration: j,
                 task,
@@ -553,32 +550,16 @@ impl<E: Evaluator> Designer<'_, E> {
     }
 
     /// One race step: the candidates `which` (positions in `racing`) run on one instance, their
-    /// evaluations numbered in that order, and the results recorded. Threads left waiting run
-    /// ahead those candidates on the race's `next` instance, if the evaluator can.
+    /// evaluations numbered in that order, and the results recorded.
     fn run_step(
         &mut self,
         j: usize,
         instance_index: usize,
-        next: Option<usize>,
         racing: &[usize],
         which: &[usize],
     ) -> Result<Vec<f64>, DesignError<E::Error>> {
         let instance = self.seeds.get(instance_index);
         let used = self.used;
-        let mut ahead = Vec::new();
-        if let Some(next) = next.filter(|_| self.evaluator.runs_ahead()) {
-            let seed = self.seeds.get(next);
-            ahead = which
-                .iter()
-                .map(|&w| racing[w])
-                .filter(|&c| self.state.score(c, next).is_none())
-                .take(self.runner.threads() - 1)
-                .map(|c| Ahead {
-                    machine: &self.state.candidates[c].machine,
-                    instance: seed,
-                })
-                .collect();
-        }
         let jobs: Vec<Job<'_>> = which
             .iter()
             .enumerate()
@@ -588,7 +569,7 @@ impl<E: Evaluator> Designer<'_, E> {
                 evaluation: used + k as u64,
             })
             .collect();
-        let results = self.runner.run_all(self.evaluator, &jobs, &ahead);
+        let results = self.runner.run_all(self.evaluator, &jobs);
         let mut scores = Vec::with_capacity(which.len());
         for (k, (&w, result)) in which.iter().zip(results).enumerate() {
             let candidate = racing[w];

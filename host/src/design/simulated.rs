@@ -14,7 +14,7 @@
 //! digits its behaviours truncate away — gets that run's score without running again. The
 //! score is the one the run would give, so the design is the same, with fewer simulations.
 
-use std::collections::{HashMap, HashSet};
+use std::collections::HashMap;
 use std::fmt;
 use std::fs;
 use std::io;
@@ -86,13 +86,8 @@ struct KnownScores {
     executions: HashMap<Vec<u64>, u32>,
     /// Score by (execution number, seed).
     scores: HashMap<(u32, u64), f64>,
-    /// Evaluations answered from `scores`, by a run made for another evaluation.
+    /// Evaluations answered from `scores`.
     reused: u64,
-    /// Runs made ahead ([`Evaluator::run_ahead`]) whose evaluation has not come yet.
-    ahead: HashSet<(u32, u64)>,
-    /// Runs made ahead, and those of them an evaluation then asked for.
-    ahead_made: u64,
-    ahead_used: u64,
 }
 
 /// What the robots of a run execute, as numbers: for each state reachable from the initial one
@@ -179,48 +174,24 @@ impl Simulator {
         self.known.lock().map_or(0, |k| k.reused)
     }
 
-    /// Runs made ahead of their evaluation on threads that would have waited, and how many of
-    /// them an evaluation then used (the others were for candidates the race dropped, or for
-    /// instances it did not reach).
-    pub fn runs_made_ahead(&self) -> (u64, u64) {
-        self.known
-            .lock()
-            .map_or((0, 0), |k| (k.ahead_made, k.ahead_used))
-    }
-
-    fn known(&self) -> std::sync::MutexGuard<'_, KnownScores> {
-        self.known.lock().unwrap_or_else(|e| e.into_inner())
-    }
-
-    /// The number of `machine`'s execution, and its score on `seed` if already simulated. An
-    /// evaluation (`ahead` false) that finds a run made ahead for it takes it over, so the count
-    /// of reused runs is the one a design without running ahead gives.
-    fn lookup(&self, machine: &Machine, seed: u64, ahead: bool) -> (u32, Option<f64>) {
-        let key = execution(machine);
-        let mut known = self.known();
-        let next = known.executions.len() as u32;
-        let execution = *known.executions.entry(key).or_insert(next);
-        let score = known.scores.get(&(execution, seed)).copied();
-        if score.is_some() && !ahead {
-            if known.ahead.remove(&(execution, seed)) {
-                known.ahead_used += 1;
-            } else {
-                known.reused += 1;
-            }
-        }
-        (execution, score)
-    }
-
     /// The score of a run without its dump: remembered, or simulated and remembered.
     fn score(&self, machine: &Machine, run: u32, seed: u64) -> Result<f64, SimulatorError> {
-        let (execution, known) = self.lookup(machine, seed, false);
-        if let Some(score) = known {
-            return Ok(score);
-        }
+        let key = execution(machine);
+        let execution = {
+            let mut known = self.known.lock().unwrap_or_else(|e| e.into_inner());
+            let next = known.executions.len() as u32;
+            let execution = *known.executions.entry(key).or_insert(next);
+            if let Some(&score) = known.scores.get(&(execution, seed)) {
+                known.reused += 1;
+                return Ok(score);
+            }
+            execution
+        };
         // Two jobs may make the same run at once: both get the same score.
         let score =
             sim_hal::run_score(machine, &self.config, run, seed).map_err(SimulatorError::Run)?;
-        self.known().scores.insert((execution, seed), score);
+        let mut known = self.known.lock().unwrap_or_else(|e| e.into_inner());
+        known.scores.insert((execution, seed), score);
         Ok(score)
     }
 }
@@ -246,26 +217,6 @@ impl Evaluator for Simulator {
         fs::write(&path, &dump).map_err(|source| SimulatorError::Write { path, source })?;
         self.written.fetch_add(dump.len() as u64, Ordering::Relaxed);
         Ok(outcome.score())
-    }
-
-    /// Without dumps a score is all a run leaves, and it is remembered.
-    fn runs_ahead(&self) -> bool {
-        !self.keeps_dumps()
-    }
-
-    fn run_ahead(&self, machine: &Machine, instance: u64) {
-        let (execution, known) = self.lookup(machine, instance, true);
-        if known.is_some() {
-            return;
-        }
-        // The run number is only written in the trace, which is not kept: any will do.
-        if let Ok(score) = sim_hal::run_score(machine, &self.config, 0, instance) {
-            let mut known = self.known();
-            known.ahead_made += 1;
-            if known.scores.insert((execution, instance), score).is_none() {
-                known.ahead.insert((execution, instance));
-            }
-        }
     }
 }
 
@@ -306,39 +257,6 @@ mod tests {
             key(&reaching),
             key(&reaching.replace("--att2 2.2", "--att2 3.2"))
         );
-    }
-
-    #[test]
-    fn a_run_made_ahead_answers_its_evaluation_and_is_not_counted_as_reused() {
-        let config = RunConfig::new(Mission {
-            robots: 4,
-            steps: 100,
-            ..Mission::foraging()
-        });
-        let m = parse(THREE).unwrap();
-        let twin = parse(&THREE.replace("--rwm0 5.3", "--rwm0 5.8")).unwrap();
-        let serial = Simulator::new(config.clone());
-        let want = [
-            serial.evaluate(&m, 7, 0).unwrap(),
-            serial.evaluate(&twin, 7, 1).unwrap(),
-        ];
-        let ahead = Simulator::new(config.clone());
-        assert!(ahead.runs_ahead());
-        ahead.run_ahead(&m, 7);
-        ahead.run_ahead(&twin, 7); // the same execution: not run again
-        ahead.run_ahead(&m, 9); // never asked for
-        assert_eq!(ahead.runs_made_ahead(), (2, 0));
-        let got = [
-            ahead.evaluate(&m, 7, 0).unwrap(),
-            ahead.evaluate(&twin, 7, 1).unwrap(),
-        ];
-        assert_eq!(got, want);
-        assert_eq!(ahead.reused_runs(), serial.reused_runs());
-        assert_eq!(ahead.runs_made_ahead(), (2, 1));
-        let dir = std::env::temp_dir().join(format!("pfsm-ahead-{}", std::process::id()));
-        let dumps = Simulator::with_dumps(config, &dir).unwrap();
-        assert!(!dumps.runs_ahead(), "a dump needs its evaluation's number");
-        let _ = fs::remove_dir_all(&dir);
     }
 
     #[test]
