@@ -126,6 +126,14 @@ fn design_writes_its_result_and_dumps() {
     assert!(stdout.contains("final elites, best first"), "{stdout}");
     assert!(stdout.contains(listed[0]), "{stdout}");
     assert!(stdout.contains("(no dumps; "), "{stdout}");
+    // Where the cores' time went: the runs, the waiting at the end of race steps, the rest.
+    assert!(
+        stdout
+            .lines()
+            .any(|l| l.starts_with("cores: ")
+                && l.contains(" core-s waiting for a step's last runs")),
+        "{stdout}"
+    );
     // Progress on stderr (not a terminal): a line per iteration with the time left.
     assert!(
         stderr
@@ -161,6 +169,10 @@ fn design_writes_its_result_and_dumps() {
     let reused = other["reused_runs"].as_u64().unwrap();
     assert!(reused > 0 && reused < 1350, "{reused}");
     assert_eq!(doc["reused_runs"], 0);
+    // The runs' core time is at most what the race steps held the threads for.
+    let runs = other["run_seconds"].as_f64().unwrap();
+    let held = other["held_seconds"].as_f64().unwrap();
+    assert!(runs > 0.0 && runs <= held, "{runs} {held}");
     assert_ne!(
         std::fs::read(dir.join("candidates.csv")).unwrap(),
         std::fs::read(irace.join("candidates.csv")).unwrap()

@@ -16,6 +16,7 @@ use crate::cli::simulate::{parse_length, ModeArg};
 use crate::design::output::{self, DesignInfo};
 use crate::design::{
     design, DesignResult, DesignSettings, DesignStop, Progress, Simulator, Space, SpaceConfig,
+    StepTime,
 };
 
 #[derive(Debug, Args)]
@@ -150,6 +151,7 @@ pub fn run(args: DesignArgs) -> Result<i32> {
     );
     let started = Instant::now();
     let mut used = 0u64;
+    let mut runs_time = StepTime::default();
     let result = design(&space, &simulator, &settings, |p| match p {
         Progress::IterationStarted {
             iteration,
@@ -157,8 +159,14 @@ pub fn run(args: DesignArgs) -> Result<i32> {
             ..
         } => bar.set_message(format!("iteration {iteration}, {candidates} candidates")),
         Progress::Evaluated {
-            evaluations_used, ..
-        } => bar.set_position(evaluations_used),
+            evaluations_used,
+            time,
+            ..
+        } => {
+            runs_time.busy += time.busy;
+            runs_time.held += time.held;
+            bar.set_position(evaluations_used)
+        }
         Progress::IterationFinished(log) => {
             used += log.evaluations;
             let line = format!(
@@ -200,6 +208,8 @@ pub fn run(args: DesignArgs) -> Result<i32> {
             iterations_log: output::iteration_log(&result),
             out: &args.out,
             wall_seconds: seconds,
+            run_seconds: runs_time.busy,
+            held_seconds: runs_time.held,
         };
         println!("{}", serde_json::to_string_pretty(&doc)?);
     } else {
@@ -209,6 +219,7 @@ pub fn run(args: DesignArgs) -> Result<i32> {
             out: &args.out,
         };
         print!("{}", report(&result, &info, seconds, &files));
+        println!("{}", cores_line(runs_time, seconds, settings.jobs));
     }
     Ok(0)
 }
@@ -227,6 +238,11 @@ struct DesignReport<'a> {
     iterations_log: Vec<output::IterationEntry>,
     out: &'a std::path::Path,
     wall_seconds: f64,
+    /// Core seconds the runs took, summed over the runs.
+    run_seconds: f64,
+    /// Core seconds the race steps held the threads (their wall time × the threads): what is
+    /// above `run_seconds` is waiting for a step's last runs.
+    held_seconds: f64,
 }
 
 fn stop_reason(stop: DesignStop) -> &'static str {
@@ -326,6 +342,18 @@ fn report(result: &DesignResult, info: &DesignInfo<'_>, seconds: f64, files: &Fi
         files.out.display()
     );
     s
+}
+
+/// Where the cores' time went: the runs, the waiting for each race step's last runs, and the
+/// design's own work between steps (sampling, tests), on one thread.
+fn cores_line(time: StepTime, seconds: f64, jobs: usize) -> String {
+    let own = (seconds - time.held / jobs.max(1) as f64).max(0.0);
+    format!(
+        "cores: {:.1} core-s of runs, {:.1} core-s waiting for a step's last runs, {:.1} s of the design's own work",
+        time.busy,
+        (time.held - time.busy).max(0.0),
+        own
+    )
 }
 
 /// Elapsed time and the estimated time left, from the runs spent so far out of the budget (an

@@ -1,6 +1,8 @@
 //! Evaluating machines: the evaluator the design process calls, and the parallel runner that
 //! gives the same results as a serial run.
 
+use std::time::Instant;
+
 use pfsm_shared::Machine;
 use rayon::prelude::*;
 use rayon::{ThreadPool, ThreadPoolBuilder};
@@ -29,6 +31,22 @@ pub(crate) struct Job<'a> {
     pub evaluation: u64,
 }
 
+/// A job's result and the seconds it took.
+struct Done<R> {
+    result: R,
+    seconds: f64,
+}
+
+/// What one list of jobs cost: the core time its runs took and the core time the runner held,
+/// the threads' waiting for the last run of the list included.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepTime {
+    /// Seconds of the runs, summed over the jobs.
+    pub busy: f64,
+    /// Wall seconds of the list times the threads that ran it.
+    pub held: f64,
+}
+
 /// Runs lists of jobs on a fixed number of threads (a rayon pool of its own, so a design's
 /// parallelism is what its settings say whatever else the process runs).
 pub(crate) struct Runner {
@@ -46,20 +64,39 @@ impl Runner {
         Runner { pool }
     }
 
-    /// Runs `list` and returns the results in list order. Which thread runs which job does not
-    /// matter: rayon's indexed collect stores each result at its job's position.
+    /// Runs `list` and returns the results in list order, with what the list cost. Which thread
+    /// runs which job does not matter: rayon's indexed collect stores each result at its job's
+    /// position.
     pub fn run_all<E: Evaluator>(
         &self,
         evaluator: &E,
         list: &[Job<'_>],
-    ) -> Vec<Result<f64, E::Error>> {
-        let one = |j: &Job<'_>| evaluator.evaluate(j.machine, j.instance, j.evaluation);
-        match &self.pool {
-            Some(pool) if list.len() > 1 => {
-                pool.install(|| list.par_iter().with_max_len(1).map(one).collect::<Vec<_>>())
+    ) -> (Vec<Result<f64, E::Error>>, StepTime) {
+        let one = |j: &Job<'_>| {
+            let start = Instant::now();
+            let result = evaluator.evaluate(j.machine, j.instance, j.evaluation);
+            Done {
+                result,
+                seconds: start.elapsed().as_secs_f64(),
             }
-            _ => list.iter().map(one).collect(),
-        }
+        };
+        let start = Instant::now();
+        let (done, threads) = match &self.pool {
+            Some(pool) if list.len() > 1 => (
+                pool.install(|| list.par_iter().with_max_len(1).map(one).collect::<Vec<_>>()),
+                pool.current_num_threads(),
+            ),
+            // One job, or no pool: run here; a pool's other threads wait meanwhile.
+            _ => (
+                list.iter().map(one).collect::<Vec<_>>(),
+                self.pool.as_ref().map_or(1, |p| p.current_num_threads()),
+            ),
+        };
+        let time = StepTime {
+            busy: done.iter().map(|d| d.seconds).sum(),
+            held: start.elapsed().as_secs_f64() * threads as f64,
+        };
+        (done.into_iter().map(|d| d.result).collect(), time)
     }
 }
 
@@ -97,6 +134,7 @@ mod tests {
         };
         let expected: Vec<f64> = Runner::new(1)
             .run_all(&serial, &jobs)
+            .0
             .into_iter()
             .map(|r| r.unwrap())
             .collect();
@@ -104,12 +142,10 @@ mod tests {
             let e = Seeded {
                 calls: AtomicUsize::new(0),
             };
-            let got: Vec<f64> = Runner::new(threads)
-                .run_all(&e, &jobs)
-                .into_iter()
-                .map(|r| r.unwrap())
-                .collect();
+            let (done, time) = Runner::new(threads).run_all(&e, &jobs);
+            let got: Vec<f64> = done.into_iter().map(|r| r.unwrap()).collect();
             assert_eq!(got, expected, "{threads} threads");
+            assert!(time.busy >= 0.0 && time.busy <= time.held, "{time:?}");
             assert_eq!(e.calls.load(Ordering::Relaxed), jobs.len());
         }
     }

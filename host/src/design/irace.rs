@@ -38,7 +38,7 @@ pub use results::{
 };
 pub use settings::{DesignError, DesignSettings, Instances, SettingsError};
 
-use super::evaluate::{Evaluator, Job, Runner};
+use super::evaluate::{Evaluator, Job, Runner, StepTime};
 use super::model::{sample_mutant, sample_near, sample_uniform, similar, Model};
 use super::race::{race, RaceOutcome, RaceSettings};
 use super::random;
@@ -538,26 +538,27 @@ impl<E: Evaluator> Designer<'_, E> {
         let tasks = self.seeds.len();
         race(&settings, racing.len(), prior, tasks, |task, which| {
             let instance_index = order.instance(task);
-            let scores = self.run_step(j, instance_index, racing, which)?;
+            let (scores, time) = self.run_step(j, instance_index, racing, which)?;
             progress(Progress::Evaluated {
                 iteration: j,
                 task,
                 runs: scores.len(),
                 evaluations_used: self.used,
+                time,
             });
             Ok(scores)
         })
     }
 
     /// One race step: the candidates `which` (positions in `racing`) run on one instance, their
-    /// evaluations numbered in that order, and the results recorded.
+    /// evaluations numbered in that order, and the results recorded; with what the step cost.
     fn run_step(
         &mut self,
         j: usize,
         instance_index: usize,
         racing: &[usize],
         which: &[usize],
-    ) -> Result<Vec<f64>, DesignError<E::Error>> {
+    ) -> Result<(Vec<f64>, StepTime), DesignError<E::Error>> {
         let instance = self.seeds.get(instance_index);
         let used = self.used;
         let jobs: Vec<Job<'_>> = which
@@ -569,7 +570,7 @@ impl<E: Evaluator> Designer<'_, E> {
                 evaluation: used + k as u64,
             })
             .collect();
-        let results = self.runner.run_all(self.evaluator, &jobs);
+        let (results, time) = self.runner.run_all(self.evaluator, &jobs);
         let mut scores = Vec::with_capacity(which.len());
         for (k, (&w, result)) in which.iter().zip(results).enumerate() {
             let candidate = racing[w];
@@ -601,7 +602,7 @@ impl<E: Evaluator> Designer<'_, E> {
             });
         }
         self.used += scores.len() as u64;
-        Ok(scores)
+        Ok((scores, time))
     }
 
     /// irace's `extractElites`: the best survivors, each machine once. Of identical survivors

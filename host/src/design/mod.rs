@@ -21,7 +21,7 @@ mod random;
 pub mod simulated;
 pub mod space;
 
-pub use evaluate::Evaluator;
+pub use evaluate::{Evaluator, StepTime};
 pub use irace::{
     design, Candidate, DesignError, DesignResult, DesignSettings, DesignStop, Elite,
     EvaluationRecord, Instances, IterationLog, Progress, SettingsError,

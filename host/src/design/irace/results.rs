@@ -4,6 +4,7 @@
 use pfsm_shared::Machine;
 use serde::Serialize;
 
+use crate::design::evaluate::StepTime;
 use crate::design::race::RaceStop;
 use crate::design::space::Configuration;
 
@@ -134,6 +135,10 @@ pub enum Progress<'a> {
         task: usize,
         runs: usize,
         evaluations_used: u64,
+        /// The core time the step's runs took and the time the runner held its threads: the
+        /// difference is the waiting for the step's last runs (timing only; the design does
+        /// not depend on it).
+        time: StepTime,
     },
     /// An iteration ended.
     IterationFinished(&'a IterationLog),
