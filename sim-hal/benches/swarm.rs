@@ -86,8 +86,9 @@ fn measure_firmware_alone(label: &str, machine: &str) {
 /// With `SWARM_BENCH_REPLAY=1` as well, the runs are recorded first and only their replays
 /// counted (subtract a run of `SWARM_BENCH_COUNT=0`, which only records).
 /// `SWARM_BENCH_MACHINES=FILE` replaces the canonical machine by the AutoMoDe strings of FILE
-/// (one per line), each run N times: a design's mix of machines (`SWARM_BENCH_MODE=direct` without
-/// the firmware's drivers, `SWARM_BENCH_SCORE=1` scores alone as a design without dumps runs them).
+/// (one per line, `#` comments), each run N times: a design's mix of machines, such as
+/// `benches/design-mix.txt` (`SWARM_BENCH_MODE=direct` without the firmware's drivers,
+/// `SWARM_BENCH_SCORE=1` scores alone as a design without dumps runs them).
 fn count_only(runs: u64) {
     if let Ok(file) = std::env::var("SWARM_BENCH_MACHINES") {
         let text = std::fs::read_to_string(&file).expect("a readable machine list");
@@ -100,7 +101,8 @@ fn count_only(runs: u64) {
             mode,
             ..RunConfig::new(Mission::foraging())
         };
-        for line in text.lines().filter(|l| !l.trim().is_empty()) {
+        let machines = text.lines().map(str::trim);
+        for line in machines.filter(|l| !l.is_empty() && !l.starts_with('#')) {
             let m = parse(line).expect("valid machine");
             for seed in 0..runs {
                 if score_only {

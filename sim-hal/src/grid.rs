@@ -38,7 +38,16 @@ pub(crate) struct Grid {
     /// its length between calls in small swarms).
     found: Vec<ClosePair>,
     found_len: usize,
+    /// Small swarms: the positions' x and y apart, padded to whole lanes ([`LANES`]) with
+    /// robots too far to be close to anyone.
+    xs: Vec<f32>,
+    ys: Vec<f32>,
 }
+
+/// Robots compared at once by the all-pairs test (one SSE vector of f32).
+const LANES: usize = 4;
+/// Where the padding robots stand: their squared distance to any robot is +∞.
+const FAR: f32 = 1e30;
 
 impl Grid {
     /// A square grid of cells at least `cell` wide covering [−extent, extent]².
@@ -53,6 +62,8 @@ impl Grid {
             cell_of: Vec::new(),
             found: Vec::new(),
             found_len: 0,
+            xs: Vec::new(),
+            ys: Vec::new(),
         }
     }
 
@@ -95,6 +106,45 @@ impl Grid {
     }
 }
 
+/// The robots (bits of the result) whose squared distance to `p`, as `(q − p).norm_squared()`
+/// computes it, is below `r2`: positions `xs`, `ys` in whole lanes, at most 64.
+#[cfg(target_arch = "x86_64")]
+#[inline]
+fn close_lanes(xs: &[f32], ys: &[f32], p: Vec2, r2: f32) -> u64 {
+    use core::arch::x86_64::{
+        _mm_add_ps, _mm_cmplt_ps, _mm_movemask_ps, _mm_mul_ps, _mm_set1_ps, _mm_setr_ps, _mm_sub_ps,
+    };
+    // SAFETY: SSE is part of every x86_64 target (the intrinsics need no other feature), and
+    // no memory is touched but through the slices.
+    unsafe {
+        let (px, py, r2) = (_mm_set1_ps(p.x), _mm_set1_ps(p.y), _mm_set1_ps(r2));
+        let mut close = 0u64;
+        for (c, (x, y)) in xs
+            .chunks_exact(LANES)
+            .zip(ys.chunks_exact(LANES))
+            .enumerate()
+        {
+            let dx = _mm_sub_ps(_mm_setr_ps(x[0], x[1], x[2], x[3]), px);
+            let dy = _mm_sub_ps(_mm_setr_ps(y[0], y[1], y[2], y[3]), py);
+            let d2 = _mm_add_ps(_mm_mul_ps(dx, dx), _mm_mul_ps(dy, dy));
+            let bits = _mm_movemask_ps(_mm_cmplt_ps(d2, r2)) as u64;
+            close |= bits << (c * LANES);
+        }
+        close
+    }
+}
+
+/// [`close_lanes`] one robot at a time, where the vector instructions are not known.
+#[cfg(not(target_arch = "x86_64"))]
+fn close_lanes(xs: &[f32], ys: &[f32], p: Vec2, r2: f32) -> u64 {
+    let mut close = 0u64;
+    for (k, (x, y)) in xs.iter().zip(ys).enumerate() {
+        let (dx, dy) = (x - p.x, y - p.y);
+        close |= ((dx * dx + dy * dy < r2) as u64) << k;
+    }
+    close
+}
+
 impl Grid {
     /// Every pair of robots closer than `reach` (no wider than a cell), ordered by `(i, j)`: the
     /// same pairs, numbers and order whether the swarm is small enough to test every pair or the
@@ -108,15 +158,24 @@ impl Grid {
             if self.found.len() < all {
                 self.found.resize(all, ClosePair::default());
             }
+            // Every robot's squared distance to every other, LANES at a time (the same products
+            // and sums as `(q − p).norm_squared()`, so the same numbers): a third of the
+            // instructions of testing the later robots one by one (callgrind, `benches/swarm.rs`).
+            let padded = n.div_ceil(LANES) * LANES;
+            self.xs.clear();
+            self.ys.clear();
+            self.xs.extend(pos.iter().map(|p| p.x));
+            self.ys.extend(pos.iter().map(|p| p.y));
+            self.xs.resize(padded, FAR);
+            self.ys.resize(padded, FAR);
             let mut len = 0;
             for (i, &p) in pos.iter().enumerate() {
-                // The later robots that are close, as a bit set: no branch per pair.
-                let mut close = 0u64;
-                for (k, &q) in pos[i + 1..].iter().enumerate() {
-                    close |= (((q - p).norm_squared() < r2) as u64) << k;
-                }
+                // The close robots, as a bit set: no branch per pair.
+                let mut close = close_lanes(&self.xs, &self.ys, p, r2);
+                // Only the later ones: each pair once, as (i, j) with i < j.
+                close &= u64::MAX.checked_shl(i as u32 + 1).unwrap_or(0);
                 while close != 0 {
-                    let j = i + 1 + close.trailing_zeros() as usize;
+                    let j = close.trailing_zeros() as usize;
                     close &= close - 1;
                     let rel = pos[j] - p;
                     self.found[len] = ClosePair {

@@ -166,8 +166,9 @@ fn infrared_samples_go_through_the_firmware_calibration() {
         assert!((reading.light[i] - light[i]).abs() <= 1.0 / 2000.0 + 1e-6);
     }
     // GCtronic order underneath: IR7 is the reference model's front-left sensor.
-    assert_eq!(ir.raw[7].0 - ir.raw[7].1, 0);
-    assert_eq!(ir.raw[0].0 - ir.raw[0].1, 999);
+    let raw = ir.raw();
+    assert_eq!(raw[7].0 - raw[7].1, 0);
+    assert_eq!(raw[0].0 - raw[0].1, 999);
 }
 
 #[test]
