@@ -19,7 +19,7 @@ pub const REVISION: u8 = 1;
 /// The delta word for a reading in [0, 1] (0 black, 1 white): reading × 1000, rounded.
 #[inline]
 pub fn delta(reading: f32) -> u16 {
-    (reading.clamp(0.0, 1.0) * FULL_SCALE + 0.5) as u16
+    super::counts_of(reading, FULL_SCALE as u16)
 }
 
 /// The module's registers.

@@ -11,6 +11,8 @@ use core::convert::Infallible;
 use pfsm_firmware::hal::{InfraredCalibration, InfraredReading, ProximityArray, GCTRONIC_INDEX};
 use pfsm_shared::robot::PROXIMITY_SENSORS;
 
+use super::counts_of;
+
 /// The calibration the simulated array is read with.
 pub const SIM_INFRARED_CALIBRATION: InfraredCalibration = InfraredCalibration {
     delta_min: 0,
@@ -27,20 +29,10 @@ const AMBIENT_SWING: u16 = 1000;
 /// The quantised (delta, light counts) of one sensor: what the ADC's samples carry.
 #[inline]
 fn counts(proximity: f32, light: f32) -> (u16, u16) {
-    (count(proximity, DELTA_SWING), count(light, AMBIENT_SWING))
-}
-
-/// `(x.clamp(0, 1) · swing + 0.5) as u16`, the ADC's rounding of a reading in [0, 1] to counts.
-#[inline]
-fn count(x: f32, swing: u16) -> u16 {
-    // `max` then `min` is `clamp` on numbers and sends NaN to 0, as the saturating cast would
-    // (and the unchecked cast below needs a number).
-    #[allow(clippy::manual_clamp)]
-    let scaled = x.max(0.0).min(1.0) * swing as f32 + 0.5;
-    // SAFETY: `scaled` is finite and in [0.5, swing + 0.5], so its truncation fits an i32. The
-    // unchecked cast is one vector instruction for the eight sensors; the saturating casts cost
-    // 17 instructions per sensor (callgrind, `benches/swarm.rs` on a design's machines).
-    unsafe { scaled.to_int_unchecked::<i32>() as u16 }
+    (
+        counts_of(proximity, DELTA_SWING),
+        counts_of(light, AMBIENT_SWING),
+    )
 }
 
 /// The raw (ambient, reflected) samples of one sensor for a proximity and a light reading in
