@@ -159,8 +159,9 @@ impl Grid {
                 self.found.resize(all, ClosePair::default());
             }
             // Every robot's squared distance to every other, LANES at a time (the same products
-            // and sums as `(q − p).norm_squared()`, so the same numbers): a third of the
-            // instructions of testing the later robots one by one (callgrind, `benches/swarm.rs`).
+            // and sums as `(q − p).norm_squared()`, so the same numbers): the search costs 183 M
+            // instructions instead of 240 M testing the later robots one by one (callgrind,
+            // `benches/swarm.rs` on `benches/design-mix.txt`).
             let padded = n.div_ceil(LANES) * LANES;
             self.xs.clear();
             self.ys.clear();

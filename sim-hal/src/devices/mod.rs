@@ -37,9 +37,10 @@ pub(crate) fn counts_of(x: f32, full_scale: u16) -> u16 {
     // (and the unchecked cast below needs a number).
     #[allow(clippy::manual_clamp)]
     let scaled = x.max(0.0).min(1.0) * full_scale as f32 + 0.5;
-    // SAFETY: `scaled` is finite and in [0.5, full_scale + 0.5], so its truncation fits an i32. The
-    // unchecked cast is one vector instruction for the eight infrared sensors; the saturating
-    // casts cost 17 instructions per sensor (callgrind, `benches/swarm.rs` on a design's machines).
+    // SAFETY: `scaled` is finite and in [0.5, full_scale + 0.5], so its truncation fits an i32.
+    // The unchecked cast vectorises over the infrared array: latching its 16 counts costs 42
+    // instructions a control step, against 136 with saturating casts (callgrind,
+    // `benches/swarm.rs` on `benches/design-mix.txt`).
     unsafe { scaled.to_int_unchecked::<i32>() as u16 }
 }
 
