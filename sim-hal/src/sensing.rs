@@ -230,14 +230,11 @@ impl World {
     /// together in one loop that vectorises (the same numbers, robot by robot).
     fn sense_light_all(&mut self, out: &mut [SensorReadings]) {
         let mut pass = core::mem::take(&mut self.scratch.light);
-        pass.clear();
+        pass.resize(out.len());
         for robot in 0..out.len() {
             let (to_light, base) = self.light_view(robot);
-            pass.y.push(to_light.y);
-            pass.x.push(to_light.x);
-            pass.base.push(base);
+            (pass.y[robot], pass.x[robot], pass.base[robot]) = (to_light.y, to_light.x, base);
         }
-        pass.bearing.resize(out.len(), 0.0);
         bearings(&pass.y, &pass.x, &self.heading, &mut pass.bearing);
         for (robot, readings) in out.iter_mut().enumerate() {
             readings.light = self.light_readings(pass.base[robot], pass.bearing[robot]);

@@ -215,11 +215,12 @@ pub(crate) struct LightPass {
 }
 
 impl LightPass {
-    pub(crate) fn clear(&mut self) {
-        self.x.clear();
-        self.y.clear();
-        self.base.clear();
-        self.bearing.clear();
+    /// Room for `robots` robots (every entry is written before it is read; after the first step
+    /// the lengths are already right).
+    pub(crate) fn resize(&mut self, robots: usize) {
+        for column in [&mut self.x, &mut self.y, &mut self.base, &mut self.bearing] {
+            column.resize(robots, 0.0);
+        }
     }
 }
 
