@@ -143,6 +143,17 @@ impl RangeCalibration {
     /// Most points a table may hold.
     pub const MAX_POINTS: usize = 8;
 
+    /// `range_cm = raw / 10` over the whole register (the simulated board's convention): a
+    /// constant, so that a reader of every control step does not build the table each time.
+    pub const DEFAULT: RangeCalibration = RangeCalibration {
+        points: {
+            let mut p = [(0, 0.0); Self::MAX_POINTS];
+            p[1] = (u16::MAX, u16::MAX as f32 / 10.0);
+            p
+        },
+        len: 2,
+    };
+
     /// A table of `(raw, range_cm)` points with strictly increasing raw values (range may rise or
     /// fall with raw).
     pub fn new(points: &[(u16, f32)]) -> Result<Self, CalibrationError> {
@@ -187,16 +198,8 @@ impl RangeCalibration {
 }
 
 impl Default for RangeCalibration {
-    /// `range_cm = raw / 10` over the whole register (the simulated board's convention).
     fn default() -> Self {
-        RangeCalibration {
-            points: {
-                let mut p = [(0, 0.0); Self::MAX_POINTS];
-                p[1] = (u16::MAX, u16::MAX as f32 / 10.0);
-                p
-            },
-            len: 2,
-        }
+        Self::DEFAULT
     }
 }
 

@@ -42,9 +42,6 @@ impl GroundSensor for DirectGround {
 pub struct DirectRab {
     pub inbox: Inbox,
     pub broadcasting: Option<u16>,
-    /// The driver's default calibration, made once per robot: made at every receive, it cost 23
-    /// instructions per control step.
-    calibration: RangeCalibration,
 }
 
 /// The driver's bearing convention: u16 × 0.0001 rad in [0, 2π), reported in (−π, π].
@@ -61,7 +58,7 @@ impl RabReceiver for DirectRab {
     type Error = Infallible;
 
     fn receive(&mut self, out: &mut Vec<Packet, MAX_PACKETS>) -> Result<(), Infallible> {
-        let calibration = &self.calibration;
+        let calibration = &RangeCalibration::DEFAULT;
         for _ in 0..RangeAndBearing::<SimI2c>::DEFAULT_MAX_PER_RECEIVE {
             if out.is_full() {
                 break;

@@ -40,6 +40,12 @@ fn counts(proximity: f32, light: f32) -> (u16, u16) {
 #[inline]
 pub fn samples(proximity: f32, light: f32) -> (u16, u16) {
     let (delta, light) = counts(proximity, light);
+    samples_of(delta, light)
+}
+
+/// The (ambient, reflected) samples that carry a delta and a light count.
+#[inline]
+fn samples_of(delta: u16, light: u16) -> (u16, u16) {
     let ambient = SIM_INFRARED_CALIBRATION.ambient_dark - light;
     (ambient, ambient - delta)
 }
@@ -71,8 +77,7 @@ impl SimInfrared {
     pub fn raw(&self) -> [(u16, u16); PROXIMITY_SENSORS] {
         let mut raw = [(0, 0); PROXIMITY_SENSORS];
         for (i, &g) in GCTRONIC_INDEX.iter().enumerate() {
-            let ambient = SIM_INFRARED_CALIBRATION.ambient_dark - self.light[i];
-            raw[g] = (ambient, ambient - self.delta[i]);
+            raw[g] = samples_of(self.delta[i], self.light[i]);
         }
         raw
     }
